@@ -2,14 +2,11 @@
 //! UDDS, target = the cold FTP-75 (bags 1-2 are a UDDS from a 22 °C start,
 //! bag 3 a hot start after the 10-minute soak).
 //!
-//! Acceptance of issue 5 asks that the fuel gap be localised to the warm-up
-//! window and that `cold_start` be selected. What this test shows (and
-//! asserts) is less: in the warm-up window the measured fuel exceeds the
-//! model (the sign of a cold-start excess) while the warm remainder of the
-//! FTP is over-predicted by what the base calibration leaves of the hot-UDDS
-//! bias (the signed warm-up share is negative), and `cold_start` is NOT
-//! selected (its held-out gain on alternate 60 s blocks of the one cold run is
-//! negative). The numbers are printed; docs/gap.md lists this as open.
+//! The vehicle models its engine hot (no cold map, vehicles/anl_camry.ron)
+//! and the 10-minute soak is a key-off window of the column map. The fuel
+//! gap must be localised to the warm-up window (coolant < 70 °C) and
+//! `cold_start` selected first, judged on alternate 60 s blocks of the one
+//! cold run (never on the blocks it was fitted on).
 mod gap_support;
 use emsc::gap::{diagnose, Config, Input};
 use gap_support::*;
@@ -50,7 +47,7 @@ fn anl_camry_cold_ftp_against_hot_udds() {
     println!(
         "ANL Camry cold FTP vs hot UDDS: base (UDDS) |error| {:.1} % -> {:.1} %; FTP gap before {:+.1} %, after {:+.1} %; \
          warm-up (coolant < 70 °C) residual {:+.1} g (share {:+.0} %, time {:.0} %), warm {:+.1} g (share {:+.0} %); \
-         cold_start: selected {}, held-out gain {:.1} %, k = {:.3}; selected {:?}",
+         cold_start: selected {}, held-out gain {:.1} %, c = {:.3} g/s ({:.1} g over the FTP); selected {:?}",
         r.base_fit.before.energy_rel_error_mean_abs * 100.0,
         r.base_fit.after.energy_rel_error_mean_abs * 100.0,
         r.gap.target.before.mean_rel_error * 100.0,
@@ -63,10 +60,28 @@ fn anl_camry_cold_ftp_against_hot_udds() {
         cs.selected,
         cs.cv_gain * 100.0,
         cs.params[0].1,
+        cs.per_run.first().map(|p| p.value).unwrap_or(f64::NAN),
         r.selected
     );
-    // Measured fuel exceeds the model in the warm-up window, and the fit of
-    // the warm-up penalty is positive.
-    assert!(warm_up.residual > 0.0, "{warm_up:?}");
-    assert!(cs.params[0].1 > 0.0, "{:?}", cs.params);
+    // Where: the measured fuel exceeds the model in the warm-up window, which
+    // holds most of the FTP's fuel residual in a sixth of its time.
+    assert!(warm_up.residual > 20.0, "{warm_up:?}");
+    assert!(warm_up.share_of_error > 0.5, "{warm_up:?}");
+    assert!(warm_up.share_of_time < 0.3, "{warm_up:?}");
+    // Why: cold_start is named first, with a plausible cold excess (g/s at
+    // 20 °C coolant; the engine's hot idle burns ≈ 0.15 g/s).
+    assert_eq!(
+        r.selected.first().map(String::as_str),
+        Some("cold_start"),
+        "{:?}",
+        r.selected
+    );
+    assert!(cs.cv_gain > 0.1, "{cs:?}");
+    assert!((0.05..1.0).contains(&cs.params[0].1), "{:?}", cs.params);
+    // How much: the held-out FTP fuel gap shrinks by at least half.
+    let (before, after) = (
+        r.gap.target.before.energy_rel_error_mean_abs,
+        r.gap.target.after.energy_rel_error_mean_abs,
+    );
+    assert!(after <= 0.5 * before, "{before} -> {after}");
 }

@@ -165,6 +165,7 @@ fn synth(
         n,
         channels: ch,
         offset_s: 0.0,
+        key_off: Vec::new(),
     };
     let sim = replay(spec, &seed_run, make, &rs.fx).unwrap();
     let mut rng = Rng(seed);
@@ -368,7 +369,8 @@ const ICE_COLS: &[&str] = &["fuel_gps", "coolant_c", "engine_speed_rpm", "amb_te
 /// Warm-up fuel penalty: cold starts against hot ones.
 #[test]
 fn cold_start() {
-    let k = 0.3;
+    // Extra fuel of the engine at 20 °C coolant, g/s (hot idle ≈ 0.15 g/s).
+    let k = 0.25;
     let hot = |c: &'static str| RunSpec::new(c).amb(23.0).coolant(90.0);
     let base: Vec<RunSpec> = ["wltc3b", "udds", "hwfet", "artemis_urban"].map(hot).to_vec();
     let target: Vec<RunSpec> = [
@@ -380,7 +382,7 @@ fn cold_start() {
         hot("wltc3b"),
     ]
     .into_iter()
-    .map(|r| r.with(|f| f.plant.cold_start_frac = k))
+    .map(|r| r.with(|f| f.plant.cold_start_gps = k))
     .collect();
     check(Case {
         vehicle: "conv_gasoline",

@@ -202,6 +202,7 @@ fn random_inputs(rng: &mut Rng) -> HcuInputs {
         p2_torque_max_nm: f(),
         p2_torque_min_nm: -f(),
         user_mode: (f() / 100.0).round(),
+        key_on: f() > 0.0,
     }
 }
 

@@ -3,13 +3,14 @@
 
 use emsc::vehicle::generate::{reference, splice};
 
-const VEHICLES: [&str; 6] = [
+const VEHICLES: [&str; 7] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
     "bev_compact",
     "conv_gasoline",
     "anl_camry",
+    "co2mpas_hev",
 ];
 
 fn path(stem: &str) -> std::path::PathBuf {

@@ -208,6 +208,7 @@ pub fn parse_csv(name: &str, text: &str) -> Result<Cycle, CycleError> {
         grade_rad: grade,
         gear: gear_col.map(|_| gear),
         phases,
+        key_off: Vec::new(),
     };
     cycle.validate()?;
     Ok(cycle)

@@ -75,6 +75,9 @@ pub struct Cycle {
     pub gear: Option<Vec<u8>>,
     /// At least one phase; together they cover the whole cycle.
     pub phases: Vec<Phase>,
+    /// Key-off windows `(from_s, to_s)` of the test procedure (e.g. the FTP's
+    /// 10-minute soak): the vehicle is switched off, whatever the strategy asks.
+    pub key_off: Vec<(f64, f64)>,
 }
 
 impl Cycle {
@@ -96,6 +99,7 @@ impl Cycle {
             speed_mps,
             grade_rad: vec![0.0; n],
             gear: None,
+            key_off: Vec::new(),
         }
     }
 
@@ -225,6 +229,11 @@ impl Cycle {
                 return bad(format!("speed at sample {i} is {v} m/s (must be finite and >= 0)"));
             }
         }
+        for (i, &(a, b)) in self.key_off.iter().enumerate() {
+            if !(a.is_finite() && b.is_finite() && a < b) {
+                return bad(format!("key-off window {i} is {a} s .. {b} s (needs finite from < to)"));
+            }
+        }
         for (i, g) in self.grade_rad.iter().enumerate() {
             if !g.is_finite() {
                 return bad(format!("grade at sample {i} is not finite"));
@@ -283,6 +292,8 @@ pub struct SampledCycle {
     pub phase: Vec<u16>,
     /// The phases of the cycle.
     pub phases: Vec<Phase>,
+    /// Ignition on (false inside a key-off window of the cycle).
+    pub key_on: Vec<bool>,
 }
 
 impl SampledCycle {

@@ -18,6 +18,7 @@ impl Cycle {
             grade_rad: Vec::with_capacity(self.time_s.len() * n),
             gear: self.gear.as_ref().map(|_| Vec::new()),
             phases: Vec::new(),
+            key_off: Vec::new(),
         };
         for r in 0..n {
             let skip = usize::from(r > 0 && !self.time_s.is_empty());
@@ -29,6 +30,9 @@ impl Cycle {
                 if let (Some(g), Some(src)) = (out.gear.as_mut(), self.gear.as_ref()) {
                     g.push(src[i]);
                 }
+            }
+            for &(a, b) in &self.key_off {
+                out.key_off.push((a + offset, b + offset));
             }
             for p in &self.phases {
                 out.phases.push(Phase::new(

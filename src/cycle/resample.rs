@@ -77,6 +77,12 @@ pub(crate) fn resample(c: &Cycle, dt_s: f64) -> Result<SampledCycle, CycleError>
         gear,
         phase,
         phases: c.phases.clone(),
+        key_on: (0..n)
+            .map(|k| {
+                let t = k as f64 * dt_s + t0;
+                !c.key_off.iter().any(|&(a, b)| t >= a && t < b)
+            })
+            .collect(),
     })
 }
 

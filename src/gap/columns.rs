@@ -168,6 +168,20 @@ pub struct ColumnMap {
     /// (e.g. a hot-start test's coolant temperature): a constant channel.
     #[serde(default)]
     pub run_constants: Vec<RunConstant>,
+    /// Key-off windows of named runs (a soak of the test procedure, e.g. the
+    /// FTP's 10 minutes between bags 2 and 3): the replay switches the
+    /// vehicle off there, as the test did. File time, s.
+    #[serde(default)]
+    pub key_off: Vec<KeyOff>,
+}
+
+/// A key-off window of one run (named by its file stem), file time in s.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct KeyOff {
+    pub run: String,
+    pub from_s: f64,
+    pub to_s: f64,
 }
 
 /// A constant channel of one run (named by its file stem).
@@ -228,6 +242,14 @@ pub fn parse(name: &str, text: &str) -> Result<ColumnMap, String> {
                 "{name}: run constant `{}` of run `{}` is not a number",
                 c.channel.name(),
                 c.run
+            ));
+        }
+    }
+    for k in &map.key_off {
+        if !(k.from_s.is_finite() && k.to_s.is_finite() && k.from_s < k.to_s) {
+            return Err(format!(
+                "{name}: key-off window of run `{}`: from_s {} .. to_s {}: expected finite times with from_s < to_s",
+                k.run, k.from_s, k.to_s
             ));
         }
     }

@@ -123,7 +123,11 @@ pub fn stats(rs: &RunState, sig: &Sig, p: usize, l: usize) -> [Stats; 2] {
     out
 }
 
-/// Solve (A + ridge) θ = b, clamped to bounds.
+/// Bounded least squares: minimise θᵀAθ − 2bᵀθ (+ a tiny ridge) with θ
+/// inside `bounds`. Active set: a parameter that leaves its bounds is fixed
+/// at the bound and the others are solved again (clamping after an
+/// unconstrained solve would leave the free ones fitted to the wrong
+/// remainder when the columns are correlated).
 pub fn solve(a: &DMatrix<f64>, b: &DVector<f64>, bounds: &[(f64, f64)]) -> DVector<f64> {
     let p = b.len();
     let tr = (0..p).map(|i| a[(i, i)]).sum::<f64>().max(1e-300);
@@ -131,18 +135,50 @@ pub fn solve(a: &DMatrix<f64>, b: &DVector<f64>, bounds: &[(f64, f64)]) -> DVect
     for i in 0..p {
         m[(i, i)] += 1e-9 * tr / p as f64 + 1e-300;
     }
-    let th = m
-        .clone()
-        .cholesky()
-        .map(|c| c.solve(b))
-        .or_else(|| m.lu().solve(b))
-        .unwrap_or_else(|| DVector::zeros(p));
-    DVector::from_iterator(
-        p,
-        th.iter()
-            .zip(bounds)
-            .map(|(x, (lo, hi))| if x.is_finite() { x.clamp(*lo, *hi) } else { 0.0 }),
-    )
+    // Parameters held at a bound (None = free).
+    let mut fixed: Vec<Option<f64>> = bounds
+        .iter()
+        .map(|&(lo, hi)| if lo == hi { Some(lo) } else { None })
+        .collect();
+    let mut th = DVector::zeros(p);
+    for _ in 0..=p {
+        let free: Vec<usize> = (0..p).filter(|&i| fixed[i].is_none()).collect();
+        for i in 0..p {
+            th[i] = fixed[i].unwrap_or(0.0);
+        }
+        if free.is_empty() {
+            break;
+        }
+        // Reduced system on the free parameters, the fixed ones moved to the right.
+        let nf = free.len();
+        let mf = DMatrix::from_fn(nf, nf, |r, c| m[(free[r], free[c])]);
+        let bf = DVector::from_fn(nf, |r, _| {
+            b[free[r]]
+                - (0..p)
+                    .filter_map(|j| fixed[j].map(|x| m[(free[r], j)] * x))
+                    .sum::<f64>()
+        });
+        let xf = mf
+            .clone()
+            .cholesky()
+            .map(|c| c.solve(&bf))
+            .or_else(|| mf.lu().solve(&bf))
+            .unwrap_or_else(|| DVector::zeros(nf));
+        let mut changed = false;
+        for (r, &i) in free.iter().enumerate() {
+            let x = if xf[r].is_finite() { xf[r] } else { 0.0 };
+            let (lo, hi) = bounds[i];
+            if x < lo || x > hi {
+                fixed[i] = Some(x.clamp(lo, hi));
+                changed = true;
+            }
+            th[i] = x.clamp(lo, hi);
+        }
+        if !changed {
+            break;
+        }
+    }
+    th
 }
 
 /// Parameters of one effect, fitted with cross-validation.

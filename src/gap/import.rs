@@ -17,6 +17,8 @@ pub struct Run {
     pub channels: BTreeMap<Channel, Vec<f64>>,
     /// Shift applied to the power/fuel channels, s (positive: they lagged the speed).
     pub offset_s: f64,
+    /// Key-off windows (soaks of the test procedure), run time in s.
+    pub key_off: Vec<(f64, f64)>,
 }
 
 impl Run {
@@ -230,6 +232,12 @@ pub fn import_text(name: &str, file: &str, text: &str, map: &ColumnMap, dt_s: f6
         n,
         channels,
         offset_s: 0.0,
+        key_off: map
+            .key_off
+            .iter()
+            .filter(|k| k.run == name)
+            .map(|k| (k.from_s - t0, k.to_s - t0))
+            .collect(),
     };
     if map.align_max_lag_s > 0.0 {
         align(&mut run, map.align_max_lag_s);

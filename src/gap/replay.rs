@@ -101,6 +101,7 @@ pub fn replay(spec: &VehicleSpec, run: &Run, make: &ControllerFactory<'_>, fx: &
         .ok_or_else(|| format!("{}: no speed channel", run.name))?;
     let time: Vec<f64> = (0..run.n).map(|k| k as f64 * dt).collect();
     let mut cycle = Cycle::from_speed_trace(run.name.clone(), time, v.to_vec());
+    cycle.key_off = run.key_off.clone();
     if fx.grade_scale != 0.0 {
         if let Some(g) = run.get(Channel::Grade) {
             cycle.grade_rad = g.iter().map(|x| x * fx.grade_scale).collect();

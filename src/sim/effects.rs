@@ -35,8 +35,11 @@ pub struct Effects {
     pub battery_r_per_k: f64,
     /// Reference temperature of `battery_r_per_k`, °C.
     pub battery_r_ref_c: f64,
-    /// `cold_start`: fuel × (1 + k · w), w = clamp((T_hot − T_coolant)/(T_hot − T_cold), 0, 1).
-    pub cold_start_frac: f64,
+    /// `cold_start`: extra fuel c · w (g/s) while the engine runs,
+    /// w = clamp((T_hot − T_coolant)/(T_hot − T_cold), 0, 1): the
+    /// load-independent excess of a cold engine (friction of cold oil, fast
+    /// idle, catalyst heating).
+    pub cold_start_gps: f64,
     pub cold_start_hot_c: f64,
     pub cold_start_cold_c: f64,
     /// `engine_start_penalty`: extra fuel per engine start, g.
@@ -56,8 +59,8 @@ impl Default for Effects {
             regen_reduction: 0.0,
             battery_r_per_k: 0.0,
             battery_r_ref_c: 25.0,
-            cold_start_frac: 0.0,
-            cold_start_hot_c: 90.0,
+            cold_start_gps: 0.0,
+            cold_start_hot_c: 70.0,
             cold_start_cold_c: 20.0,
             start_fuel_g: 0.0,
         }
@@ -87,7 +90,7 @@ impl Effects {
     /// Whether a fuel hook is active.
     #[inline]
     pub fn has_fuel(&self) -> bool {
-        self.cold_start_frac != 0.0 || self.start_fuel_g != 0.0
+        self.cold_start_gps != 0.0 || self.start_fuel_g != 0.0
     }
 }
 

@@ -70,6 +70,9 @@ pub struct HcuInputs {
     pub p2_torque_min_nm: f64,
     /// User-selected drive mode: 0 Hybrid, 1 EV, 2 E-Save, 3 Charge.
     pub user_mode: f64,
+    /// Ignition on. Off in a key-off window of the cycle (a soak), where the
+    /// plant also keeps the engine off whatever the strategy requests.
+    pub key_on: bool,
 }
 
 /// Requests the HCU writes each step. Component controllers clamp them.

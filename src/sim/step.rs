@@ -549,6 +549,7 @@ impl Plant {
         let v_req = cyc.v_mps[k];
         let a_req = cyc.a_mps2[k];
         let grade = cyc.grade_rad[k];
+        let key_on = cyc.key_on.get(k).copied().unwrap_or(true);
         let r = self.body.wheel_radius_m;
         let w_wheel = v / r;
         let eng = self.engine.as_ref();
@@ -668,9 +669,12 @@ impl Plant {
             p2_torque_max_nm: l2.max_nm,
             p2_torque_min_nm: l2.min_nm,
             user_mode,
+            key_on,
         };
         ctrl.step(inputs, outputs);
-        let o = *outputs;
+        let mut o = *outputs;
+        // Key off (a soak of the test procedure): the vehicle is switched off.
+        o.engine_on_req &= key_on;
 
         // 5. Engine on/off and cranking.
         let starts_before = st.starts;
@@ -915,8 +919,8 @@ impl Plant {
         if self.effects.has_fuel() {
             if let Some(e) = eng {
                 let fx = &self.effects;
-                if ev.fuel_gps > 0.0 && fx.cold_start_frac != 0.0 {
-                    ev.fuel_gps *= (1.0 + fx.cold_start_frac * fx.cold_weight(st.th.coolant_c)).max(0.0);
+                if st.eng_on && st.crank_left_s <= 0.0 && fx.cold_start_gps != 0.0 {
+                    ev.fuel_gps = (ev.fuel_gps + fx.cold_start_gps * fx.cold_weight(st.th.coolant_c)).max(0.0);
                 }
                 if st.starts > starts_before && fx.start_fuel_g != 0.0 {
                     ev.fuel_gps = (ev.fuel_gps + fx.start_fuel_g / dt).max(0.0);

@@ -625,6 +625,44 @@ pub mod reference {
         turbo: false,
     };
 
+    /// The CO2MPAS demo hybrid's 1.7 l gasoline engine (vehicles/co2mpas_hev.ron):
+    /// naturally aspirated; its power and torque are not in the demo's CSV
+    /// (they live in the xlsx full-load sheet), so these are typical figures
+    /// of a 1.7 l NA engine, marked as such in the vehicle file.
+    pub const CO2MPAS_ENGINE: EngineRating = EngineRating {
+        fuel: FuelKind::Gasoline,
+        displacement_l: 1.7,
+        idle_rpm: 1000.0,
+        max_rpm: 6300.0,
+        rated_power_kw: 90.0,
+        rated_speed_rpm: 6000.0,
+        max_torque_nm: 160.0,
+        max_torque_from_rpm: 4000.0,
+        max_torque_to_rpm: 4400.0,
+        best_bsfc_g_per_kwh: 235.0,
+        turbo: false,
+    };
+    /// Its P0 belt machine: 7 kW / 21 Nm (CO2MPAS parameters), belt 2.5.
+    pub const CO2MPAS_P0: MotorRating = MotorRating {
+        peak_power_kw: 7.0,
+        peak_torque_nm: 21.0,
+        gen_peak_power_kw: 7.0,
+        gen_peak_torque_nm: 21.0,
+        max_rpm: 16000.0,
+        cont_share: 0.6,
+        peak_eff: 0.92,
+    };
+    /// Its P2 machine: 26 kW / 143 Nm (CO2MPAS parameters), ratio 1.
+    pub const CO2MPAS_P2: MotorRating = MotorRating {
+        peak_power_kw: 26.0,
+        peak_torque_nm: 143.0,
+        gen_peak_power_kw: 26.0,
+        gen_peak_torque_nm: 143.0,
+        max_rpm: 6500.0,
+        cont_share: 0.55,
+        peak_eff: 0.95,
+    };
+
     /// Generated blocks of a reference vehicle file by stem (`v1_p0_mhev`, ...).
     pub fn blocks(stem: &str) -> Option<Blocks> {
         let mut b = Blocks::new();
@@ -650,7 +688,25 @@ pub mod reference {
                 b.extend(battery_blocks(1.0e-3));
             }
             "conv_gasoline" => b.extend(engine_blocks(&CONV_ENGINE)),
-            "anl_camry" => b.extend(engine_blocks(&ANL_CAMRY_ENGINE)),
+            // No cold map (as anl_camry): the warm-up is what `emsc gap`
+            // finds on the cold WLTC (tests/gap_cold_start.rs).
+            "co2mpas_hev" => {
+                b.extend(
+                    engine_blocks(&CO2MPAS_ENGINE)
+                        .into_iter()
+                        .filter(|(n, _)| n != "engine_fuel_map_cold"),
+                );
+                b.extend(motor_blocks("p0", &CO2MPAS_P0));
+                b.extend(motor_blocks("p2", &CO2MPAS_P2));
+                b.extend(battery_blocks(2.0e-3));
+            }
+            // No cold map: the warm-up is not modelled, it is what `emsc gap`
+            // finds on the cold FTP (tests/gap_cold_start.rs).
+            "anl_camry" => b.extend(
+                engine_blocks(&ANL_CAMRY_ENGINE)
+                    .into_iter()
+                    .filter(|(n, _)| n != "engine_fuel_map_cold"),
+            ),
             _ => return None,
         }
         Some(b)

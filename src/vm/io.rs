@@ -130,6 +130,12 @@ pub static INPUTS: &[InputSignal] = &[
         "user mode: 0 Hybrid, 1 EV, 2 E-Save, 3 Charge",
         |i| i.user_mode
     ),
+    InputSignal {
+        name: "key_on",
+        kind: SignalKind::Bool,
+        doc: "ignition on (off in a key-off soak of the cycle)",
+        read: |i| b(i.key_on),
+    },
 ];
 
 /// Which actuator an output drives.

@@ -83,6 +83,7 @@ pub fn trace(seed: u64, n: usize) -> Vec<HcuInputs> {
             x.user_mode
         };
         x.grade_rad = r.range(-0.05, 0.05);
+        x.key_on = r.unit() > 0.02;
         out.push(x);
     }
     out

@@ -1,6 +1,15 @@
-//! `cold_start`: engine warm-up fuel penalty, fuel × (1 + k·w) with
-//! w = clamp((90 °C − T_coolant)/(90 − 20 °C), 0, 1). Signature: a fuel
-//! excess proportional to the fuel rate that decays as the coolant warms.
+//! `cold_start`: engine warm-up fuel penalty, c·w (g/s) while the engine
+//! runs, with w = clamp((70 °C − T_coolant)/(70 − 20 °C), 0, 1) (the
+//! cold-start period of the type-approval rules ends when the coolant
+//! reaches 70 °C). The excess is load-independent: viscous friction of cold
+//! oil, fast idle and catalyst heating (a cold engine at idle burns several
+//! times its hot idle fuel). Signature: a fuel excess, constant while the
+//! engine runs, that decays as the coolant warms.
+//!
+//! A load-proportional term (fuel × (1 + k·w)) was tried as a second
+//! parameter: on the ANL Camry's cold FTP its columns are 97 % correlated
+//! with the constant one and the pair loses on held-out blocks (gain −25 %
+//! against +42 % for the constant term alone), so the effect has one.
 use super::*;
 
 pub struct ColdStart;
@@ -24,30 +33,29 @@ impl Effect for ColdStart {
         Scope::Global
     }
     fn params(&self) -> &'static [&'static str] {
-        &["fuel_excess_cold_frac"]
+        &["fuel_excess_cold_gps"]
     }
     fn available(&self, run: &Run, sim: &Sim) -> bool {
         has_fuel(run, sim)
     }
     fn signature(&self, cx: &Ctx<'_>) -> Signature {
         let s = cx.sim;
-        let f = &s.ch[&Channel::FuelRate];
         let w = weight(cx.run, s);
-        vec![(Channel::FuelRate, vec![(0..f.len()).map(|k| f[k] * w[k]).collect()])]
+        let on = &s.engine_on;
+        vec![(Channel::FuelRate, vec![(0..w.len()).map(|k| on[k] * w[k]).collect()])]
     }
     fn apply(&self, p: &[f64], _run: &Run, fx: &mut RunEffects) {
-        fx.plant.cold_start_frac += p[0];
+        fx.plant.cold_start_gps += p[0];
     }
     fn value(&self, p: &[f64], run: &Run, sim: &Sim) -> f64 {
         // Extra fuel over the run, g.
-        let f = sim.ch.get(&Channel::FuelRate).map(|v| v.as_slice()).unwrap_or(&[]);
         let w = weight(run, sim);
-        p[0] * (0..f.len()).map(|k| f[k] * w[k]).sum::<f64>() * run.dt_s
+        p[0] * sim.engine_on.iter().zip(&w).map(|(on, w)| on * w).sum::<f64>() * run.dt_s
     }
     fn value_unit(&self) -> &'static str {
         "g"
     }
     fn bounds(&self) -> Vec<(f64, f64)> {
-        vec![(-0.5, 3.0)]
+        vec![(-1.0, 5.0)]
     }
 }
