@@ -166,6 +166,8 @@ fn synth(
         channels: ch,
         offset_s: 0.0,
         key_off: Vec::new(),
+        blocks: Vec::new(),
+        coarse: Vec::new(),
     };
     let sim = replay(spec, &seed_run, make, &rs.fx).unwrap();
     let mut rng = Rng(seed);

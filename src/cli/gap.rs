@@ -25,7 +25,8 @@ pub struct GapArgs {
     /// Column map (`measured/<dataset>.ron`).
     #[arg(long)]
     pub columns: PathBuf,
-    /// Calibration runs (nominal conditions): CSV files (`.csv`, `.csv.gz`) or folders of them.
+    /// Calibration runs (nominal conditions): CSV files (`.csv`, `.csv.gz`) or folders of them;
+    /// `FILE@FROM:TO` takes the part of a run between FROM and TO s (TO empty: to the end).
     #[arg(long, num_args = 1.., required = true)]
     pub base: Vec<PathBuf>,
     /// Runs whose gap is diagnosed.
@@ -40,6 +41,11 @@ pub struct GapArgs {
     /// Feed a mapped `aux_power` channel to the model as a known input.
     #[arg(long)]
     pub known_input: bool,
+    /// Hybrids: replay with the measured torque split (engine on/off from the
+    /// logged engine speed, battery energy as logged) instead of the
+    /// strategy's decisions, leaving the powertrain physics as the gap.
+    #[arg(long)]
+    pub measured_split: bool,
     /// Model step, s.
     #[arg(long, default_value_t = 0.5, value_name = "S")]
     pub dt: f64,
@@ -77,10 +83,46 @@ fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     Ok(out)
 }
 
+/// A run argument `FILE@FROM:TO` (s; `TO` empty = to the end): the part of
+/// the run in that time window, e.g. the warm phases of a cold test as base.
+fn split_window(p: &Path) -> Result<(PathBuf, Option<(f64, f64)>), String> {
+    let s = p.to_string_lossy();
+    let Some((file, w)) = s.rsplit_once('@') else {
+        return Ok((p.to_path_buf(), None));
+    };
+    if Path::new(&*s).exists() {
+        return Ok((p.to_path_buf(), None));
+    }
+    let bad = || format!("{s}: expected FILE@FROM:TO with times in s (TO may be empty: to the end)");
+    let (a, b) = w.split_once(':').ok_or_else(bad)?;
+    let from: f64 = a.trim().parse().map_err(|_| bad())?;
+    let to: f64 = if b.trim().is_empty() {
+        f64::INFINITY
+    } else {
+        b.trim().parse().map_err(|_| bad())?
+    };
+    Ok((PathBuf::from(file), Some((from, to))))
+}
+
 fn load_runs(paths: &[PathBuf], map: &columns::ColumnMap, dt: f64) -> Result<Vec<import::Run>, String> {
     use rayon::prelude::*;
-    let files = expand(paths)?;
-    files.par_iter().map(|f| import::import(f, map, dt)).collect()
+    let mut plain = Vec::new();
+    let mut windows = Vec::new();
+    for p in paths {
+        match split_window(p)? {
+            (f, Some(w)) => windows.push((f, w)),
+            (f, None) => plain.push(f),
+        }
+    }
+    let files = expand(&plain)?;
+    let mut runs: Vec<import::Run> = files
+        .par_iter()
+        .map(|f| import::import(f, map, dt))
+        .collect::<Result<_, _>>()?;
+    for (f, (a, b)) in windows {
+        runs.push(import::import(&f, map, dt)?.window(a, b)?);
+    }
+    Ok(runs)
 }
 
 pub fn main(a: GapArgs) -> ExitCode {
@@ -163,6 +205,7 @@ pub fn main(a: GapArgs) -> ExitCode {
     let cfg = Config {
         effects,
         known_aux: a.known_input,
+        measured_split: a.measured_split,
         ..Config::default()
     };
     let input = Input {

@@ -173,6 +173,36 @@ pub struct ColumnMap {
     /// vehicle off there, as the test did. File time, s.
     #[serde(default)]
     pub key_off: Vec<KeyOff>,
+    /// Channels a run logs only as totals per cycle phase (a type-approval
+    /// test's bag results, e.g. CO2 in g/km per WLTC phase).
+    #[serde(default)]
+    pub phase_totals: Vec<PhaseTotals>,
+}
+
+/// Per-phase totals of one channel of one run, turned into a time series by
+/// spreading each phase's total over its steps in proportion to a logged
+/// column (CO2MPAS's way with `co2_normalization_references`, an engine-load
+/// reference that is zero while the engine is off), or evenly without one.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseTotals {
+    pub run: String,
+    pub channel: Channel,
+    /// `g/km` (a total per distance of the phase, from the measured speed) or `g`.
+    pub unit: String,
+    #[serde(default)]
+    pub spread_by: Option<String>,
+    pub phases: Vec<PhaseTotal>,
+}
+
+/// One phase: it ends at `end_s` (file time; it starts where the previous one ends).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseTotal {
+    #[serde(default)]
+    pub name: String,
+    pub end_s: f64,
+    pub value: f64,
 }
 
 /// A key-off window of one run (named by its file stem), file time in s.
@@ -243,6 +273,34 @@ pub fn parse(name: &str, text: &str) -> Result<ColumnMap, String> {
                 c.channel.name(),
                 c.run
             ));
+        }
+    }
+    for p in &map.phase_totals {
+        if !matches!(p.channel, Channel::FuelRate | Channel::Co2Rate) {
+            return Err(format!(
+                "{name}: phase totals of run `{}`: channel `{}`: expected `fuel_rate` or `co2_rate`",
+                p.run,
+                p.channel.name()
+            ));
+        }
+        if !matches!(p.unit.as_str(), "g/km" | "g") {
+            return Err(format!(
+                "{name}: phase totals of run `{}`: unit `{}`: expected `g/km` or `g`",
+                p.run, p.unit
+            ));
+        }
+        let mut last = f64::NEG_INFINITY;
+        for (i, ph) in p.phases.iter().enumerate() {
+            if !(ph.end_s.is_finite() && ph.end_s > last && ph.value.is_finite() && ph.value >= 0.0) {
+                return Err(format!(
+                    "{name}: phase totals of run `{}`, phase {i}: end_s {} / value {}: expected increasing ends and finite values ≥ 0",
+                    p.run, ph.end_s, ph.value
+                ));
+            }
+            last = ph.end_s;
+        }
+        if p.phases.is_empty() {
+            return Err(format!("{name}: phase totals of run `{}`: no phase", p.run));
         }
     }
     for k in &map.key_off {

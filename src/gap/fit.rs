@@ -33,15 +33,17 @@ pub struct RunState {
     pub e_ho: Vec<Vec<f64>>,
     /// ∫ measured primary channel dt.
     pub meas_energy: f64,
+    /// Cross-validation blocks (step ranges) and the parity of every step.
+    pub blocks: Vec<(usize, usize)>,
+    pub par: Vec<u8>,
+    /// Per channel: known only as a total per block (compared per block).
+    pub coarse: Vec<bool>,
 }
 
 impl RunState {
-    pub fn block_steps(&self) -> usize {
-        ((BLOCK_S / self.dt).round() as usize).max(1)
-    }
     /// Parity (0 even, 1 odd) of the block holding step `k`.
     pub fn parity(&self, k: usize) -> usize {
-        (k / self.block_steps()) % 2
+        self.par.get(k).copied().unwrap_or(0) as usize
     }
     /// Signed relative energy error of the model now (held-out track):
     /// (simulated − measured) / measured.
@@ -85,6 +87,31 @@ impl Stats {
     }
 }
 
+/// Windows of `l` steps inside the blocks of a run (a window never spans
+/// two blocks); a coarse channel's windows are its whole blocks.
+pub fn windows(rs: &RunState, ci: usize, l: usize) -> Vec<(usize, usize)> {
+    windows_in(&rs.blocks, rs.coarse.get(ci).copied().unwrap_or(false), l)
+}
+
+/// [`windows`] for block ranges and whether the channel is coarse.
+pub fn windows_in(blocks: &[(usize, usize)], coarse: bool, l: usize) -> Vec<(usize, usize)> {
+    let l = l.max(1);
+    let mut out = Vec::new();
+    for &(a, b) in blocks {
+        if coarse {
+            out.push((a, b));
+            continue;
+        }
+        let mut k0 = a;
+        while k0 < b {
+            let k1 = (k0 + l).min(b);
+            out.push((k0, k1));
+            k0 = k1;
+        }
+    }
+    out
+}
+
 /// Statistics of a run for a signature, on windows of `l` steps.
 pub fn stats(rs: &RunState, sig: &Sig, p: usize, l: usize) -> [Stats; 2] {
     let mut out = [Stats::zero(p), Stats::zero(p)];
@@ -93,9 +120,7 @@ pub fn stats(rs: &RunState, sig: &Sig, p: usize, l: usize) -> [Stats; 2] {
     for (ci, cols) in sig.iter().enumerate() {
         let w = rs.w[ci];
         let (ein, eho) = (&rs.e_in[ci], &rs.e_ho[ci]);
-        let mut k0 = 0;
-        while k0 < rs.n {
-            let k1 = (k0 + l).min(rs.n);
+        for (k0, k1) in windows(rs, ci, l) {
             let m = (k1 - k0) as f64;
             let par = rs.parity(k0);
             let st = &mut out[par];
@@ -117,7 +142,6 @@ pub fn stats(rs: &RunState, sig: &Sig, p: usize, l: usize) -> [Stats; 2] {
                 }
             }
             st.c_ho += ww * rh * rh;
-            k0 = k1;
         }
     }
     out
@@ -281,13 +305,36 @@ pub fn subtract(rs: &mut RunState, sig: &Sig, theta_in: &[f64], theta_cv: &[Vec<
             if col.is_empty() {
                 continue;
             }
-            let block = rs.block_steps();
-            let (e_in, e_ho) = (&mut rs.e_in[ci], &mut rs.e_ho[ci]);
+            let (e_in, e_ho, pars) = (&mut rs.e_in[ci], &mut rs.e_ho[ci], &rs.par);
             for (k, x) in col.iter().enumerate().take(rs.n) {
-                let par = (k / block) % 2;
+                let par = pars.get(k).copied().unwrap_or(0) as usize;
                 e_in[k] -= x * theta_in[j];
                 e_ho[k] -= x * theta_cv[par][j];
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A bound that binds fixes its parameter and the others are refitted to
+    /// what is left (clamping the free solution would keep x1 = −1).
+    #[test]
+    fn bounded_solve_refits_the_free_parameters() {
+        let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.9, 0.9, 1.0]);
+        let b = DVector::from_row_slice(&[1.1, 0.8]); // unconstrained optimum (2, −1)
+        let free = solve(&a, &b, &[(f64::NEG_INFINITY, f64::INFINITY); 2]);
+        assert!((free[0] - 2.0).abs() < 1e-6 && (free[1] + 1.0).abs() < 1e-6, "{free}");
+        let th = solve(&a, &b, &[(0.0, 1.0), (f64::NEG_INFINITY, f64::INFINITY)]);
+        assert!((th[0] - 1.0).abs() < 1e-12, "{th}");
+        assert!((th[1] + 0.1).abs() < 1e-6, "{th}");
+        // A parameter with equal bounds is held there.
+        let th = solve(&a, &b, &[(0.5, 0.5), (f64::NEG_INFINITY, f64::INFINITY)]);
+        assert!(
+            (th[0] - 0.5).abs() < 1e-12 && (th[1] - (0.8 - 0.45)).abs() < 1e-6,
+            "{th}"
+        );
     }
 }

@@ -2,7 +2,7 @@
 //! channels in SI units (battery power and current discharge positive),
 //! resampled to the model step, power channels aligned to the speed trace.
 
-use super::columns::{Channel, ColumnMap, Sign};
+use super::columns::{Channel, ColumnMap, PhaseTotals, Sign};
 use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::Path;
@@ -19,6 +19,12 @@ pub struct Run {
     pub offset_s: f64,
     /// Key-off windows (soaks of the test procedure), run time in s.
     pub key_off: Vec<(f64, f64)>,
+    /// First steps of the cross-validation blocks (alternate blocks fit and
+    /// judge); empty: consecutive 60 s blocks. A run whose fuel or CO2 is
+    /// known only per phase has its phases as blocks.
+    pub blocks: Vec<usize>,
+    /// Channels known only as totals per block (their steps are a spread).
+    pub coarse: Vec<Channel>,
 }
 
 impl Run {
@@ -27,6 +33,92 @@ impl Run {
     }
     pub fn has(&self, c: Channel) -> bool {
         self.channels.contains_key(&c)
+    }
+    /// The cross-validation blocks as step ranges covering the run.
+    pub fn block_ranges(&self) -> Vec<(usize, usize)> {
+        if self.blocks.is_empty() {
+            let l = ((super::fit::BLOCK_S / self.dt_s).round() as usize).max(1);
+            (0..self.n).step_by(l).map(|a| (a, (a + l).min(self.n))).collect()
+        } else {
+            let mut out = Vec::with_capacity(self.blocks.len());
+            for (i, &a) in self.blocks.iter().enumerate() {
+                let b = self.blocks.get(i + 1).copied().unwrap_or(self.n).min(self.n);
+                if b > a {
+                    out.push((a, b));
+                }
+            }
+            out
+        }
+    }
+    /// Parity (0 even, 1 odd) of the block of every step.
+    pub fn parities(&self) -> Vec<u8> {
+        let mut p = vec![0u8; self.n];
+        for (i, (a, b)) in self.block_ranges().into_iter().enumerate() {
+            p[a..b].iter_mut().for_each(|x| *x = (i % 2) as u8);
+        }
+        p
+    }
+    pub fn is_coarse(&self, c: Channel) -> bool {
+        self.coarse.contains(&c)
+    }
+    /// The part of the run from `from_s` to `to_s` (run time, s), named
+    /// `stem@from-to` (`to_s` = ∞: to the end, named `stem@from-end`): e.g.
+    /// the warm phases of a cold test as a base run.
+    /// A coarse channel keeps only whole blocks, so a window must start and
+    /// end on block boundaries when the run has one.
+    pub fn window(&self, from_s: f64, to_s: f64) -> Result<Run, String> {
+        let a = (from_s / self.dt_s).round().max(0.0) as usize;
+        let b = if to_s == f64::INFINITY {
+            self.n
+        } else {
+            ((to_s / self.dt_s).round().max(0.0) as usize).min(self.n)
+        };
+        if !from_s.is_finite() || to_s.is_nan() || b < a + 3 {
+            return Err(format!(
+                "{}: window {from_s} .. {to_s} s holds fewer than 3 samples",
+                self.name
+            ));
+        }
+        let starts = if self.blocks.is_empty() {
+            Vec::new()
+        } else {
+            self.blocks.clone()
+        };
+        if !self.coarse.is_empty() {
+            let on_edge = |k: usize| k == self.n || starts.contains(&k);
+            if !(on_edge(a) && on_edge(b)) {
+                return Err(format!(
+                    "{}: window {from_s} .. {to_s} s cuts a phase of a channel known per phase (phases start at {} s)",
+                    self.name,
+                    starts
+                        .iter()
+                        .map(|k| format!("{}", *k as f64 * self.dt_s))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
+        }
+        let blocks = starts.iter().filter(|&&k| k >= a && k < b).map(|k| k - a).collect();
+        let t0 = a as f64 * self.dt_s;
+        Ok(Run {
+            name: if to_s == f64::INFINITY {
+                format!("{}@{}-end", self.name, from_s)
+            } else {
+                format!("{}@{}-{}", self.name, from_s, to_s)
+            },
+            dt_s: self.dt_s,
+            n: b - a,
+            channels: self.channels.iter().map(|(c, v)| (*c, v[a..b].to_vec())).collect(),
+            offset_s: self.offset_s,
+            key_off: self
+                .key_off
+                .iter()
+                .map(|&(x, y)| (x - t0, y - t0))
+                .filter(|&(_, y)| y > 0.0)
+                .collect(),
+            blocks,
+            coarse: self.coarse.clone(),
+        })
     }
     /// Mean of a channel (NaN when absent).
     pub fn mean(&self, c: Channel) -> f64 {
@@ -102,9 +194,18 @@ pub fn import_text(name: &str, file: &str, text: &str, map: &ColumnMap, dt_s: f6
             Err(e) => return Err(e),
         }
     }
+    // Columns that spread per-phase totals over time (read raw).
+    let totals: Vec<&PhaseTotals> = map.phase_totals.iter().filter(|p| p.run == name).collect();
+    let mut spread_idx = Vec::new();
+    for p in &totals {
+        if let Some(c) = &p.spread_by {
+            spread_idx.push(find(c)?);
+        }
+    }
     let tscale = if map.time.unit == "ms" { 1e-3 } else { 1.0 };
     let mut t = Vec::new();
     let mut raw: Vec<Vec<f64>> = vec![Vec::new(); idx.len()];
+    let mut raw_spread: Vec<Vec<f64>> = vec![Vec::new(); spread_idx.len()];
     for (ln, line) in lines {
         let f: Vec<&str> = line.split(map.delimiter).collect();
         let cell = |i: usize, what: &str| -> Result<f64, String> {
@@ -145,6 +246,9 @@ pub fn import_text(name: &str, file: &str, text: &str, map: &ColumnMap, dt_s: f6
         t.push(ti);
         for (k, (&i, c)) in idx.iter().zip(&entries).enumerate() {
             raw[k].push(cell(i, &c.column)?);
+        }
+        for (k, &i) in spread_idx.iter().enumerate() {
+            raw_spread[k].push(cell(i, cols[i])?);
         }
     }
     if t.len() < 3 {
@@ -197,8 +301,7 @@ pub fn import_text(name: &str, file: &str, text: &str, map: &ColumnMap, dt_s: f6
     let t0 = t[0];
     let dur = t[t.len() - 1] - t0;
     let n = (dur / dt_s).floor() as usize + 1;
-    let mut channels = BTreeMap::new();
-    for (c, v) in native {
+    let resample = |v: &[f64]| -> Vec<f64> {
         let mut out = Vec::with_capacity(n);
         let mut j = 0;
         for k in 0..n {
@@ -210,6 +313,11 @@ pub fn import_text(name: &str, file: &str, text: &str, map: &ColumnMap, dt_s: f6
             let w = ((tk - ta) / (tb - ta)).clamp(0.0, 1.0);
             out.push(v[j] + w * (v[j + 1] - v[j]));
         }
+        out
+    };
+    let mut channels = BTreeMap::new();
+    for (c, v) in native {
+        let mut out = resample(&v);
         if c == Channel::Speed {
             out.iter_mut().for_each(|x| *x = x.max(0.0));
         }
@@ -238,11 +346,89 @@ pub fn import_text(name: &str, file: &str, text: &str, map: &ColumnMap, dt_s: f6
             .filter(|k| k.run == name)
             .map(|k| (k.from_s - t0, k.to_s - t0))
             .collect(),
+        blocks: Vec::new(),
+        coarse: Vec::new(),
     };
+    // Battery power from current × voltage when it is not logged itself.
+    if !run.has(Channel::BatteryPower) {
+        if let (Some(i), Some(u)) = (run.get(Channel::BatteryCurrent), run.get(Channel::BatteryVoltage)) {
+            let p: Vec<f64> = i.iter().zip(u).map(|(i, u)| i * u).collect();
+            run.channels.insert(Channel::BatteryPower, p);
+        }
+    }
     if map.align_max_lag_s > 0.0 {
         align(&mut run, map.align_max_lag_s);
     }
+    // Per-phase totals last: alignment must not move them across phase ends.
+    let mut spread = raw_spread.into_iter();
+    for p in totals {
+        let weights = match &p.spread_by {
+            Some(_) => {
+                let v: Vec<f64> = spread.next().unwrap_or_default();
+                resample(
+                    &v.iter()
+                        .map(|x| if x.is_finite() { x.max(0.0) } else { 0.0 })
+                        .collect::<Vec<_>>(),
+                )
+            }
+            None => vec![1.0; n],
+        };
+        let v = run.channels.get(&Channel::Speed).cloned().unwrap_or_default();
+        let (series, starts) = spread_totals(p, &weights, &v, t0, dt_s).map_err(|e| format!("{file}: {e}"))?;
+        run.channels.insert(p.channel, series);
+        run.coarse.push(p.channel);
+        run.blocks = starts;
+    }
     Ok(run)
+}
+
+/// A rate series (g/s) from per-phase totals: each phase's total (g, or g/km
+/// × the phase's distance from the speed `v`, m/s) spread over its steps in
+/// proportion to `weights` (evenly where they sum to zero), so that the
+/// series integrates to every phase's total exactly.
+/// Also returns the first step of every phase.
+fn spread_totals(
+    p: &PhaseTotals,
+    weights: &[f64],
+    v: &[f64],
+    t0: f64,
+    dt_s: f64,
+) -> Result<(Vec<f64>, Vec<usize>), String> {
+    let n = weights.len();
+    let mut out = vec![0.0; n];
+    let mut starts = Vec::with_capacity(p.phases.len());
+    let mut k0 = 0usize;
+    for (i, ph) in p.phases.iter().enumerate() {
+        let k1 = if i + 1 == p.phases.len() {
+            n
+        } else {
+            (((ph.end_s - t0) / dt_s).round().max(0.0) as usize).min(n)
+        };
+        if k1 <= k0 {
+            return Err(format!(
+                "phase totals of `{}`: phase {i} (ends at {} s) holds no sample",
+                p.channel.name(),
+                ph.end_s
+            ));
+        }
+        starts.push(k0);
+        let total_g = if p.unit == "g/km" {
+            ph.value * v.get(k0..k1).map(|s| s.iter().sum::<f64>()).unwrap_or(0.0) * dt_s / 1000.0
+        } else {
+            ph.value
+        };
+        let wsum: f64 = weights[k0..k1].iter().sum();
+        for k in k0..k1 {
+            let share = if wsum > 0.0 {
+                weights[k] / wsum
+            } else {
+                1.0 / (k1 - k0) as f64
+            };
+            out[k] = total_g * share / dt_s;
+        }
+        k0 = k1;
+    }
+    Ok((out, starts))
 }
 
 /// Replace NaN by linear interpolation (ends: nearest). False when all NaN.

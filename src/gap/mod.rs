@@ -17,6 +17,7 @@ pub mod replay;
 pub mod report;
 pub mod residual;
 pub mod select;
+pub mod split;
 pub mod r#where;
 
 use columns::Channel;
@@ -32,7 +33,14 @@ use std::collections::BTreeMap;
 /// The effects of the base calibration (the few parameters a test engineer
 /// fits on nominal tests), all as global parameters; `soc_bias` here is the
 /// calibration of the OCV curve (a global SOC shift).
-pub const BASE_EFFECTS: [&str; 5] = ["aux_load", "drivetrain_loss", "regen_limit", "soc_bias", "signal_delay"];
+pub const BASE_EFFECTS: [&str; 6] = [
+    "aux_load",
+    "drivetrain_loss",
+    "regen_limit",
+    "soc_bias",
+    "signal_delay",
+    "engine_efficiency",
+];
 
 /// Weight of the voltage and SOC channels relative to the energy channel.
 pub const SECONDARY_WEIGHT: f64 = 0.25;
@@ -43,6 +51,9 @@ pub struct Config {
     pub effects: Vec<String>,
     /// Feed a mapped `aux_power` channel to the model as a known input.
     pub known_aux: bool,
+    /// Replay hybrids with their measured torque split (engine on/off from
+    /// the logged engine speed, battery energy as logged; `split.rs`).
+    pub measured_split: bool,
     pub select: SelectOptions,
     /// Gauss-Newton iterations of the base calibration (closed-loop re-runs).
     pub base_iterations: usize,
@@ -55,6 +66,7 @@ impl Default for Config {
         Config {
             effects: effects::names().iter().map(|s| s.to_string()).collect(),
             known_aux: false,
+            measured_split: false,
             select: SelectOptions::default(),
             base_iterations: 3,
             refine_iterations: 4,
@@ -70,9 +82,12 @@ pub struct Input<'a> {
     pub holdout: Vec<Run>,
 }
 
-fn with_known(run: &Run, fx: &RunEffects, known: bool) -> RunEffects {
+/// The replay settings of a run: `fx` plus the known inputs the
+/// configuration asks for (measured auxiliary load, measured torque split).
+fn with_known(run: &Run, fx: &RunEffects, cfg: &Config) -> RunEffects {
     let mut f = fx.clone();
-    if known {
+    f.measured_split = cfg.measured_split;
+    if cfg.known_aux {
         if let Some(a) = run.get(Channel::AuxPower) {
             let s = &mut f.plant.hv_load_series_w;
             s.resize(run.n, 0.0);
@@ -179,6 +194,7 @@ fn state(run: &Run, sim: &Sim, w: &BTreeMap<Channel, f64>) -> Option<RunState> {
     let prim = residual::primary(run, sim)?;
     let res = residual::residuals(run, sim);
     let e: Vec<Vec<f64>> = chans.iter().map(|c| res[c].clone()).collect();
+    let coarse = chans.iter().map(|c| run.is_coarse(*c)).collect();
     Some(RunState {
         name: run.name.clone(),
         dt: run.dt_s,
@@ -194,6 +210,9 @@ fn state(run: &Run, sim: &Sim, w: &BTreeMap<Channel, f64>) -> Option<RunState> {
         e_in: e.clone(),
         e_ho: e,
         meas_energy: residual::integral(run.get(prim)?, run.dt_s),
+        blocks: run.block_ranges(),
+        par: run.parities(),
+        coarse,
     })
 }
 
@@ -204,14 +223,18 @@ fn base_sse(runs: &[Run], sims: &[Sim], w: &BTreeMap<Channel, f64>) -> f64 {
         .map(|(r, s)| {
             let res = residual::residuals(r, s);
             let prim = residual::primary(r, s);
+            let blocks = r.block_ranges();
             residual::fit_channels(r, s)
                 .iter()
                 .map(|c| {
                     let l = ((fit::BLOCK_S / r.dt_s).round() as usize).max(1);
                     let wc = w.get(c).copied().unwrap_or(1.0) * if Some(*c) == prim { 1.0 } else { SECONDARY_WEIGHT };
-                    residual::window_means(&res[c], l)
+                    fit::windows_in(&blocks, r.is_coarse(*c), l)
                         .iter()
-                        .map(|m| wc * m * m)
+                        .map(|&(a, b)| {
+                            let m = res[c][a..b].iter().sum::<f64>() / (b - a) as f64;
+                            wc * m * m
+                        })
                         .sum::<f64>()
                 })
                 .sum::<f64>()
@@ -306,8 +329,7 @@ fn chosen_fx(
             for (i, &j) in chosen.iter().enumerate() {
                 if cv {
                     let t = &th.cv[i][r];
-                    let block = ((fit::BLOCK_S / run.dt_s).round() as usize).max(1);
-                    cat[j].apply_blocks(&t[1], &t[0], block, run, &mut f);
+                    cat[j].apply_blocks(&t[1], &t[0], run, &mut f);
                 } else {
                     cat[j].apply(&th.ins[i][r], run, &mut f);
                 }
@@ -429,7 +451,7 @@ fn refine(
 pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
     let cat = effects::catalogue();
     for n in &cfg.effects {
-        if !cat.iter().any(|e| e.name() == n) {
+        if !effects::names().contains(&n.as_str()) {
             return Err(format!(
                 "unknown effect `{n}`; the catalogue has: {}",
                 effects::names().join(", ")
@@ -443,7 +465,7 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
     let base_fx0: Vec<RunEffects> = inp
         .base
         .iter()
-        .map(|r| with_known(r, &RunEffects::default(), cfg.known_aux))
+        .map(|r| with_known(r, &RunEffects::default(), cfg))
         .collect();
     let base_sims0 = replay_all(inp, &inp.base, &base_fx0)?;
     let mut base_params: Vec<(usize, Vec<f64>)> = Vec::new();
@@ -541,7 +563,7 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
                     cat[*j].apply(v, r, &mut fx);
                 }
             }
-            let fxs: Vec<RunEffects> = inp.base.iter().map(|r| with_known(r, &fx, cfg.known_aux)).collect();
+            let fxs: Vec<RunEffects> = inp.base.iter().map(|r| with_known(r, &fx, cfg)).collect();
             let sims = replay_all(inp, &inp.base, &fxs)?;
             if base_sse(&inp.base, &sims, &bw) < sse_now {
                 base_params = trial;
@@ -560,16 +582,8 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
     let base_after = gap_set(&inp.base, &base_sims, inp.spec);
 
     // 2. Replay target and holdout with the base model.
-    let fx_t: Vec<RunEffects> = inp
-        .target
-        .iter()
-        .map(|r| with_known(r, &base_fx, cfg.known_aux))
-        .collect();
-    let fx_h: Vec<RunEffects> = inp
-        .holdout
-        .iter()
-        .map(|r| with_known(r, &base_fx, cfg.known_aux))
-        .collect();
+    let fx_t: Vec<RunEffects> = inp.target.iter().map(|r| with_known(r, &base_fx, cfg)).collect();
+    let fx_h: Vec<RunEffects> = inp.holdout.iter().map(|r| with_known(r, &base_fx, cfg)).collect();
     let sims_t = replay_all(inp, &inp.target, &fx_t)?;
     let sims_h = replay_all(inp, &inp.holdout, &fx_h)?;
     let w = weights(&inp.target, &sims_t);
@@ -681,7 +695,6 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
     let (theta_h, theta_h_in) = (th_h.cv, th_h.ins);
 
     // 5. How much: closed-loop re-runs with the chosen effects.
-    let block = |r: &Run| ((fit::BLOCK_S / r.dt_s).round() as usize).max(1);
     let fx_after_t: Vec<RunEffects> = inp
         .target
         .iter()
@@ -690,7 +703,7 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
             let mut f = fx_t[r].clone();
             for ev in &sel.chosen {
                 let th = &ev.fitted.theta_cv[r];
-                cat[ev.effect].apply_blocks(&th[1], &th[0], block(run), run, &mut f);
+                cat[ev.effect].apply_blocks(&th[1], &th[0], run, &mut f);
             }
             f
         })
@@ -703,7 +716,7 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
             let mut f = fx_h[h].clone();
             for (i, ev) in sel.chosen.iter().enumerate() {
                 let th = &theta_h[i][h];
-                cat[ev.effect].apply_blocks(&th[1], &th[0], block(run), run, &mut f);
+                cat[ev.effect].apply_blocks(&th[1], &th[0], run, &mut f);
             }
             f
         })

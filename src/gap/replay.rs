@@ -24,6 +24,9 @@ pub struct RunEffects {
     pub soc_bias: f64,
     /// Delay of the measured powertrain channels behind the model, s.
     pub delay_s: f64,
+    /// Replay a hybrid with its measured torque split ([`super::split`]):
+    /// engine on/off from the logged engine speed, battery energy as logged.
+    pub measured_split: bool,
 }
 
 impl Default for RunEffects {
@@ -33,6 +36,7 @@ impl Default for RunEffects {
             grade_scale: 0.0,
             soc_bias: 0.0,
             delay_s: 0.0,
+            measured_split: false,
         }
     }
 }
@@ -64,6 +68,9 @@ pub struct Sim {
     pub test_mass_kg: f64,
     /// Grade applied in the replay, rad.
     pub grade_rad: Vec<f64>,
+    /// The plant's effect parameters as replayed (e.g. the `cold_start`
+    /// warm-up temperatures of this engine).
+    pub effects: crate::sim::Effects,
 }
 
 /// Grade (rad) from an elevation trace over the distance driven: centred
@@ -127,8 +134,24 @@ pub fn replay(spec: &VehicleSpec, run: &Run, make: &ControllerFactory<'_>, fx: &
     if let (Some(e), Some(t)) = (plant.engine.as_mut(), run.get(Channel::CoolantTemp)) {
         e.initial_temp_c = t[0];
     }
-    let plant = plant.with_effects(&fx.plant).map_err(|e| e.to_string())?;
+    // The warm-up weight of `cold_start` ends where the thermostat opens.
+    let mut pfx = fx.plant.clone();
+    if let Some(e) = plant.engine.as_ref() {
+        pfx.cold_start_hot_c = e.thermal.thermostat_open_c;
+    }
+    let plant = plant.with_effects(&pfx).map_err(|e| e.to_string())?;
     let mut ctrl = make();
+    if fx.measured_split && plant.engine.is_some() && plant.p2.is_some() {
+        if let (Some(w), Some(p)) = (run.get(Channel::EngineSpeed), run.get(Channel::BatteryPower)) {
+            let e = &spec.electrical;
+            let base_load_w = e
+                .dcdc
+                .as_ref()
+                .map(|d| e.aux_load_w / d.efficiency.max(0.1))
+                .unwrap_or(0.0);
+            ctrl = Box::new(super::split::MeasuredSplit::new(ctrl, dt, w, p, base_load_w));
+        }
+    }
     let r = simulate(&plant, &sampled, ctrl.as_mut(), &SimOptions::default());
     let tr = &r.trace;
     let n = tr.n;
@@ -219,6 +242,7 @@ pub fn replay(spec: &VehicleSpec, run: &Run, make: &ControllerFactory<'_>, fx: &
         engine_on: eng_on,
         test_mass_kg: plant.body.mass_kg,
         grade_rad: sampled.grade_rad.clone(),
+        effects: pfx,
     })
 }
 

@@ -172,7 +172,7 @@ impl Report {
             pct(self.base_fit.after.energy_rel_error_mean_abs)
         );
         for p in &self.base_fit.params {
-            let _ = writeln!(s, "  {:<16} {:<20} {:>10.4}", p.effect, p.name, p.value);
+            let _ = writeln!(s, "  {:<18} {:<20} {:>10.4}", p.effect, p.name, p.value);
         }
         let _ = writeln!(
             s,

@@ -44,6 +44,8 @@ pub struct Effects {
     pub cold_start_cold_c: f64,
     /// `engine_start_penalty`: extra fuel per engine start, g.
     pub start_fuel_g: f64,
+    /// `engine_efficiency` (base calibration): fuel × (1 + k).
+    pub fuel_scale_frac: f64,
 }
 
 impl Default for Effects {
@@ -63,6 +65,7 @@ impl Default for Effects {
             cold_start_hot_c: 70.0,
             cold_start_cold_c: 20.0,
             start_fuel_g: 0.0,
+            fuel_scale_frac: 0.0,
         }
     }
 }
@@ -90,7 +93,7 @@ impl Effects {
     /// Whether a fuel hook is active.
     #[inline]
     pub fn has_fuel(&self) -> bool {
-        self.cold_start_gps != 0.0 || self.start_fuel_g != 0.0
+        self.cold_start_gps != 0.0 || self.start_fuel_g != 0.0 || self.fuel_scale_frac != 0.0
     }
 }
 

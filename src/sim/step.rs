@@ -914,11 +914,15 @@ impl Plant {
             tally.limited_steps += 1;
         }
 
-        // effects: warm-up fuel penalty and fuel per engine start (cold_start,
-        // engine_start_penalty); skipped by default.
+        // effects: fuel map scale, warm-up fuel penalty and fuel per engine
+        // start (engine_efficiency, cold_start, engine_start_penalty); skipped
+        // by default.
         if self.effects.has_fuel() {
             if let Some(e) = eng {
                 let fx = &self.effects;
+                if fx.fuel_scale_frac != 0.0 {
+                    ev.fuel_gps *= (1.0 + fx.fuel_scale_frac).max(0.0);
+                }
                 if st.eng_on && st.crank_left_s <= 0.0 && fx.cold_start_gps != 0.0 {
                     ev.fuel_gps = (ev.fuel_gps + fx.cold_start_gps * fx.cold_weight(st.th.coolant_c)).max(0.0);
                 }

@@ -628,7 +628,9 @@ pub mod reference {
     /// The CO2MPAS demo hybrid's 1.7 l gasoline engine (vehicles/co2mpas_hev.ron):
     /// naturally aspirated; its power and torque are not in the demo's CSV
     /// (they live in the xlsx full-load sheet), so these are typical figures
-    /// of a 1.7 l NA engine, marked as such in the vehicle file.
+    /// of a 1.7 l NA engine, marked as such in the vehicle file. The best
+    /// BSFC (205 g/kWh, ≈ 41 % like the best hybrid Atkinson engines) is set
+    /// by the warm phases of the demo's WLTC, whose CO2 needs it.
     pub const CO2MPAS_ENGINE: EngineRating = EngineRating {
         fuel: FuelKind::Gasoline,
         displacement_l: 1.7,
@@ -639,7 +641,7 @@ pub mod reference {
         max_torque_nm: 160.0,
         max_torque_from_rpm: 4000.0,
         max_torque_to_rpm: 4400.0,
-        best_bsfc_g_per_kwh: 235.0,
+        best_bsfc_g_per_kwh: 205.0,
         turbo: false,
     };
     /// Its P0 belt machine: 7 kW / 21 Nm (CO2MPAS parameters), belt 2.5.

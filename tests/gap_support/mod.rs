@@ -19,8 +19,13 @@ pub fn spec(stem: &str) -> VehicleSpec {
     emsc::vehicle::parse(&p.display().to_string(), &std::fs::read_to_string(&p).unwrap()).unwrap()
 }
 
-/// The vehicle's strategy compiled to bytecode (a factory of VM controllers).
+/// The vehicle's strategy compiled to bytecode for the model step `DT` (a factory of VM controllers).
 pub fn factory(stem: &str, spec: &VehicleSpec) -> impl Fn() -> Box<dyn Controller> + Sync {
+    factory_dt(stem, spec, DT)
+}
+
+/// [`factory`] for a model step `dt`, s.
+pub fn factory_dt(stem: &str, spec: &VehicleSpec, dt: f64) -> impl Fn() -> Box<dyn Controller> + Sync {
     let vpath = root().join("vehicles").join(format!("{stem}.ron"));
     let spath = vpath.parent().unwrap().join(&spec.strategy);
     let vfile = emsc::diag::SourceFile::new(vpath.display().to_string(), std::fs::read_to_string(&vpath).unwrap());
@@ -41,7 +46,7 @@ pub fn factory(stem: &str, spec: &VehicleSpec) -> impl Fn() -> Box<dyn Controlle
         actuators: &acts,
         architecture: spec.architecture.name(),
     };
-    let c = emsc::compile(&emsc::CompileInput::new(&sfile, Some(ctx), DT)).unwrap_or_else(|d| panic!("{d:?}"));
+    let c = emsc::compile(&emsc::CompileInput::new(&sfile, Some(ctx), dt)).unwrap_or_else(|d| panic!("{d:?}"));
     let chunk = c.chunk.clone();
     move || -> Box<dyn Controller> { Box::new(emsc::vm::Vm::new(chunk.clone()).unwrap()) }
 }

@@ -1,7 +1,11 @@
 //! `cold_start`: engine warm-up fuel penalty, c·w (g/s) while the engine
-//! runs, with w = clamp((70 °C − T_coolant)/(70 − 20 °C), 0, 1) (the
-//! cold-start period of the type-approval rules ends when the coolant
-//! reaches 70 °C). The excess is load-independent: viscous friction of cold
+//! runs, with w = clamp((T_open − T_coolant)/(T_open − 20 °C), 0, 1) and
+//! T_open the engine's thermostat opening temperature (the engine is warm
+//! once the thermostat regulates; the oil, whose viscosity makes most of the
+//! excess, lags the coolant, so the type-approval rules' 70 °C end of the
+//! cold-start period would cut the weight too early: on the CO2MPAS hybrid
+//! the medium phase, coolant 56-82 °C, still burns 6 % more than the hot
+//! model). The excess is load-independent: viscous friction of cold
 //! oil, fast idle and catalyst heating (a cold engine at idle burns several
 //! times its hot idle fuel). Signature: a fuel excess, constant while the
 //! engine runs, that decays as the coolant warms.
@@ -18,7 +22,7 @@ pub struct ColdStart;
 /// logged (the engine's real warm-up: with the penalty the engine gets more
 /// heat and warms faster than the replay without it), else the model's.
 fn weight(run: &Run, sim: &Sim) -> Vec<f64> {
-    let fx = crate::sim::Effects::default();
+    let fx = &sim.effects;
     let t = run.get(Channel::CoolantTemp).unwrap_or(&sim.coolant_c);
     (0..sim.v.len())
         .map(|k| fx.cold_weight(t.get(k).copied().unwrap_or(sim.coolant_c[k])))

@@ -10,6 +10,7 @@ mod aux_load;
 mod battery_temperature;
 mod cold_start;
 mod drivetrain_loss;
+mod engine_efficiency;
 mod engine_start_penalty;
 mod grade;
 mod hvac_load;
@@ -108,6 +109,10 @@ pub trait Effect: Sync {
     /// The fixed name (`aux_load`, …).
     fn name(&self) -> &'static str;
     fn scope(&self) -> Scope;
+    /// A parameter of the base calibration only, never a candidate effect.
+    fn base_only(&self) -> bool {
+        false
+    }
     /// Parameter names, with units.
     fn params(&self) -> &'static [&'static str];
     /// Whether the run has what the effect needs (channels, components).
@@ -117,7 +122,7 @@ pub trait Effect: Sync {
     fn apply(&self, p: &[f64], run: &Run, fx: &mut RunEffects);
     /// Per-run effects, cross-fitted: `p_a` on the steps of the odd blocks
     /// (fitted on the even ones), `p_b` on the even blocks. Default: their mean.
-    fn apply_blocks(&self, p_a: &[f64], p_b: &[f64], _block: usize, run: &Run, fx: &mut RunEffects) {
+    fn apply_blocks(&self, p_a: &[f64], p_b: &[f64], run: &Run, fx: &mut RunEffects) {
         let m: Vec<f64> = p_a.iter().zip(p_b).map(|(a, b)| 0.5 * (a + b)).collect();
         self.apply(&m, run, fx);
     }
@@ -155,12 +160,18 @@ pub fn catalogue() -> Vec<Box<dyn Effect>> {
         Box::new(engine_start_penalty::EngineStartPenalty),
         Box::new(soc_bias::SocBias),
         Box::new(signal_delay::SignalDelay),
+        Box::new(engine_efficiency::EngineEfficiency),
     ]
 }
 
-/// The names of the catalogue.
+/// The names of the candidate effects (the catalogue without the
+/// base-calibration-only parameters).
 pub fn names() -> Vec<&'static str> {
-    catalogue().iter().map(|e| e.name()).collect()
+    catalogue()
+        .iter()
+        .filter(|e| !e.base_only())
+        .map(|e| e.name())
+        .collect()
 }
 
 pub(crate) fn has_battery(run: &Run, sim: &Sim) -> bool {
