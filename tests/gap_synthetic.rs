@@ -282,7 +282,8 @@ fn run_case(c: &Case) -> (Report, Vec<f64>, Vec<f64>, String) {
 
 fn check(c: Case) {
     let (r, got, want, line) = run_case(&c);
-    assert_eq!(r.selected.first().map(|s| s.as_str()), Some(c.effect), "{line}");
+    // It names that effect, and nothing else.
+    assert_eq!(r.selected, vec![c.effect.to_string()], "{line}");
     for (g, w) in got.iter().zip(&want) {
         assert!((g - w).abs() <= 0.1 * w.abs(), "{line}");
     }

@@ -186,7 +186,35 @@ fn aligned_sig(e: &dyn Effect, run: &Run, sim: &Sim, chans: &[Channel]) -> Optio
             }
         }
     }
+    if any && e.moves_voltage() {
+        propagate_battery_power(sim, chans, &mut out);
+    }
     any.then_some(out)
+}
+
+/// A change of battery power also moves the pack voltage at once (R·ΔI):
+/// signatures that give only the battery power get that voltage column
+/// derived here, so that an effect's footprint is fitted together. (The
+/// slower OCV drift as the SOC follows is left out: it is cumulative, and a
+/// per-run effect cross-fitted on alternate blocks changes value from block
+/// to block, which a cumulative column cannot follow.)
+fn propagate_battery_power(sim: &Sim, chans: &[Channel], sig: &mut Sig) {
+    let Some(bp) = chans.iter().position(|c| *c == Channel::BatteryPower) else {
+        return;
+    };
+    let (Some(u), Some(vi)) = (
+        sim.ch.get(&Channel::BatteryVoltage),
+        chans.iter().position(|c| *c == Channel::BatteryVoltage),
+    ) else {
+        return;
+    };
+    for j in 0..sig[bp].len() {
+        if sig[bp][j].is_empty() || !sig[vi][j].is_empty() {
+            continue;
+        }
+        let dp = &sig[bp][j];
+        sig[vi][j] = (0..dp.len()).map(|k| -sim.r_ohm[k] * dp[k] / u[k].max(1.0)).collect();
+    }
 }
 
 fn state(run: &Run, sim: &Sim, w: &BTreeMap<Channel, f64>) -> Option<RunState> {
@@ -498,7 +526,8 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
             break;
         }
         // Joint least squares of a group of effects on windows of `window_s`.
-        let fit_group = |group: &[usize], window_s: f64| -> Vec<f64> {
+        // θ of a group of effects fitted jointly, and the in-sample SSE it removes.
+        let fit_group = |group: &[usize], window_s: f64| -> (Vec<f64>, f64) {
             let p: usize = group.iter().map(|&j| cat[j].params().len()).sum();
             let bounds: Vec<(f64, f64)> = group.iter().flat_map(|&j| cat[j].bounds()).collect();
             let st: Vec<_> = inp
@@ -520,20 +549,58 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
                     stats(rs, &sig, p, ((window_s / rs.dt).round() as usize).max(1))
                 })
                 .collect();
-            fit_cv(
+            let th = fit_cv(
                 &st,
                 Scope::Global,
                 &bounds,
                 &states.iter().map(|s| s.dt).collect::<Vec<_>>(),
             )
-            .theta_all
+            .theta_all;
+            let t = nalgebra::DVector::from_row_slice(&th);
+            let removed: f64 = st
+                .iter()
+                .flatten()
+                .map(|x| 2.0 * t.dot(&x.b_in) - t.dot(&(&x.a * &t)))
+                .sum();
+            (th, removed)
         };
         // Effects at the energy scale are fitted jointly on 60 s means; those
         // seen only at a shorter scale (signal_delay) each at their own, where
         // the 60 s means would leave them undetermined.
         let (slow, fast): (Vec<usize>, Vec<usize>) = avail.iter().partition(|&&j| cat[j].window_s() >= fit::BLOCK_S);
         let mut inc_of: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
-        let th = fit_group(&slow, fit::BLOCK_S);
+        // Too few windows to tell the slow parameters apart (a base run known
+        // per phase only): fit the one that explains most, the others stay.
+        let p_slow: usize = slow.iter().map(|&j| cat[j].params().len()).sum();
+        let n_windows: usize = states
+            .iter()
+            .map(|rs| {
+                (0..rs.chans.len())
+                    .map(|ci| {
+                        fit::windows(
+                            rs,
+                            ci,
+                            rs.n.max(1).min(((fit::BLOCK_S / rs.dt).round() as usize).max(1)),
+                        )
+                        .len()
+                    })
+                    .sum::<usize>()
+            })
+            .sum();
+        let slow: Vec<usize> = if n_windows >= 3 * p_slow {
+            slow
+        } else {
+            slow.iter()
+                .copied()
+                .max_by(|&a, &b| {
+                    fit_group(&[a], fit::BLOCK_S)
+                        .1
+                        .total_cmp(&fit_group(&[b], fit::BLOCK_S).1)
+                })
+                .into_iter()
+                .collect()
+        };
+        let (th, _) = fit_group(&slow, fit::BLOCK_S);
         let mut off = 0;
         for &j in &slow {
             let np = cat[j].params().len();
@@ -541,7 +608,7 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
             off += np;
         }
         for &j in &fast {
-            inc_of.insert(j, fit_group(&[j], cat[j].window_s()));
+            inc_of.insert(j, fit_group(&[j], cat[j].window_s()).0);
         }
         // Damped Gauss-Newton: take the step, halve it while the closed-loop
         // residual grows.
@@ -550,8 +617,8 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
         let mut accepted = false;
         for _ in 0..4 {
             let mut trial = base_params.clone();
-            for &j in &avail {
-                let inc: Vec<f64> = inc_of[&j].iter().map(|x| x * step).collect();
+            for (&j, inc) in &inc_of {
+                let inc: Vec<f64> = inc.iter().map(|x| x * step).collect();
                 match trial.iter_mut().find(|(i, _)| *i == j) {
                     Some((_, v)) => v.iter_mut().zip(&inc).for_each(|(a, b)| *a += b),
                     None => trial.push((j, inc)),

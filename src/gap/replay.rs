@@ -71,6 +71,13 @@ pub struct Sim {
     /// The plant's effect parameters as replayed (e.g. the `cold_start`
     /// warm-up temperatures of this engine).
     pub effects: crate::sim::Effects,
+    /// Pack capacity, A·s (0 without a battery), and the span of true SOC
+    /// the displayed SOC covers.
+    pub capacity_as: f64,
+    pub soc_display_range: f64,
+    /// Replayed with the measured torque split: its battery channels follow
+    /// the logged ones by construction (inputs, not predictions).
+    pub measured_split: bool,
 }
 
 /// Grade (rad) from an elevation trace over the distance driven: centred
@@ -141,6 +148,7 @@ pub fn replay(spec: &VehicleSpec, run: &Run, make: &ControllerFactory<'_>, fx: &
     }
     let plant = plant.with_effects(&pfx).map_err(|e| e.to_string())?;
     let mut ctrl = make();
+    let mut split = false;
     if fx.measured_split && plant.engine.is_some() && plant.p2.is_some() {
         if let (Some(w), Some(p)) = (run.get(Channel::EngineSpeed), run.get(Channel::BatteryPower)) {
             let e = &spec.electrical;
@@ -150,6 +158,7 @@ pub fn replay(spec: &VehicleSpec, run: &Run, make: &ControllerFactory<'_>, fx: &
                 .map(|d| e.aux_load_w / d.efficiency.max(0.1))
                 .unwrap_or(0.0);
             ctrl = Box::new(super::split::MeasuredSplit::new(ctrl, dt, w, p, base_load_w));
+            split = true;
         }
     }
     let r = simulate(&plant, &sampled, ctrl.as_mut(), &SimOptions::default());
@@ -243,6 +252,9 @@ pub fn replay(spec: &VehicleSpec, run: &Run, make: &ControllerFactory<'_>, fx: &
         test_mass_kg: plant.body.mass_kg,
         grade_rad: sampled.grade_rad.clone(),
         effects: pfx,
+        capacity_as: plant.battery.as_ref().map(|b| b.capacity_as).unwrap_or(0.0),
+        soc_display_range: plant.battery.as_ref().map(|b| b.disp_full - b.disp_zero).unwrap_or(1.0),
+        measured_split: split,
     })
 }
 

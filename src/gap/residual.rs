@@ -26,10 +26,14 @@ pub fn primary(run: &Run, sim: &Sim) -> Option<Channel> {
 
 /// The channels fitted: the primary one, plus battery power (when it is not
 /// the primary one), voltage and SOC when logged. Fuel and CO2 are never both
-/// fitted (the same information).
+/// fitted (the same information). A replay with the measured split follows
+/// the logged battery energy by construction: its battery channels are not fitted.
 pub fn fit_channels(run: &Run, sim: &Sim) -> Vec<Channel> {
     let prim = primary(run, sim);
     let mut out: Vec<Channel> = prim.into_iter().collect();
+    if sim.measured_split && prim != Some(Channel::BatteryPower) {
+        return out;
+    }
     for c in [Channel::BatteryPower, Channel::BatteryVoltage, Channel::Soc] {
         if Some(c) == prim {
             continue;

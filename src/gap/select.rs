@@ -227,11 +227,13 @@ pub fn select(
             sel.last[j] = Some(ev.clone());
             // Meaningful: a penalised held-out gain above the margin, consistent
             // over runs, and either a real cut of the held-out energy gap or a
-            // large residual reduction that does not widen that gap.
+            // large residual reduction that does not widen that gap (beyond a
+            // tenth of the cut that counts: a delay leaves the energy alone, to
+            // rounding).
             let cut = ev.gap_before - ev.gap_after;
             let ok = ev.score > opts.margin
                 && ev.t >= opts.t_min
-                && (cut >= opts.min_gap_cut || (ev.gain >= opts.large_gain && cut >= 0.0));
+                && (cut >= opts.min_gap_cut || (ev.gain >= opts.large_gain && cut >= -0.1 * opts.min_gap_cut));
             if ok && best.as_ref().is_none_or(|b| ev.rank_score > b.rank_score) {
                 best = Some(ev);
             }

@@ -113,6 +113,13 @@ pub trait Effect: Sync {
     fn base_only(&self) -> bool {
         false
     }
+    /// Whether the battery-power change of the signature is a real change of
+    /// the pack current, which moves the voltage too (R·ΔI; derived for the
+    /// fit when the signature gives no voltage column). Not so for a delay
+    /// of the logged channels.
+    fn moves_voltage(&self) -> bool {
+        true
+    }
     /// Parameter names, with units.
     fn params(&self) -> &'static [&'static str];
     /// Whether the run has what the effect needs (channels, components).

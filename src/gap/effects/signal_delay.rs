@@ -45,6 +45,9 @@ impl Effect for SignalDelay {
     fn name(&self) -> &'static str {
         "signal_delay"
     }
+    fn moves_voltage(&self) -> bool {
+        false
+    }
     fn scope(&self) -> Scope {
         Scope::Global
     }
