@@ -575,15 +575,9 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
         let n_windows: usize = states
             .iter()
             .map(|rs| {
+                let l = ((fit::BLOCK_S / rs.dt).round() as usize).max(1);
                 (0..rs.chans.len())
-                    .map(|ci| {
-                        fit::windows(
-                            rs,
-                            ci,
-                            rs.n.max(1).min(((fit::BLOCK_S / rs.dt).round() as usize).max(1)),
-                        )
-                        .len()
-                    })
+                    .map(|ci| fit::windows(rs, ci, l).len())
                     .sum::<usize>()
             })
             .sum();
@@ -591,12 +585,9 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, String> {
             slow
         } else {
             slow.iter()
-                .copied()
-                .max_by(|&a, &b| {
-                    fit_group(&[a], fit::BLOCK_S)
-                        .1
-                        .total_cmp(&fit_group(&[b], fit::BLOCK_S).1)
-                })
+                .map(|&j| (j, fit_group(&[j], fit::BLOCK_S).1))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(j, _)| j)
                 .into_iter()
                 .collect()
         };
