@@ -86,24 +86,6 @@ pub fn disassemble(c: &Chunk, src: Option<&SourceFile>) -> String {
         }
         let mark = if targets.contains(&(pc as u32)) { ">" } else { " " };
         let body = match *op {
-            Op::Copy { dst, src } => format!("{} = {}", slot(c, dst), slot(c, src)),
-            Op::Neg { dst, a } | Op::Not { dst, a } | Op::Abs { dst, a } => {
-                format!("{} = {}", slot(c, dst), slot(c, a))
-            }
-            Op::Add { dst, a, b }
-            | Op::Sub { dst, a, b }
-            | Op::Mul { dst, a, b }
-            | Op::Div { dst, a, b }
-            | Op::Min { dst, a, b }
-            | Op::Max { dst, a, b }
-            | Op::Lt { dst, a, b }
-            | Op::Le { dst, a, b }
-            | Op::Gt { dst, a, b }
-            | Op::Ge { dst, a, b }
-            | Op::Eq { dst, a, b }
-            | Op::Ne { dst, a, b }
-            | Op::And { dst, a, b }
-            | Op::Or { dst, a, b } => format!("{} = {}, {}", slot(c, dst), slot(c, a), slot(c, b)),
             Op::Select { dst, c: cc, a, b } => {
                 format!("{} = {} ? {} : {}", slot(c, dst), slot(c, cc), slot(c, a), slot(c, b))
             }
@@ -135,6 +117,14 @@ pub fn disassemble(c: &Chunk, src: Option<&SourceFile>) -> String {
                 )
             }
             Op::Tick { timer } => format!("{} += 1", slot(c, timer)),
+            // Copy, unary and binary ops: `dst = a[, b]`, operands as `Op::slots` lists them.
+            _ => {
+                let s: Vec<String> = op.slots().into_iter().map(|x| slot(c, x)).collect();
+                match s.split_first() {
+                    Some((dst, args)) => format!("{dst} = {}", args.join(", ")),
+                    None => String::new(),
+                }
+            }
         };
         let _ = writeln!(out, "{mark}{pc:>4}  {:<14} {body}", op.mnemonic());
     }
