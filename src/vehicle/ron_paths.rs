@@ -130,68 +130,34 @@ impl Scanner<'_> {
             }
             Some(b'[') => {
                 self.i += 1;
-                let mut k = 0;
-                loop {
-                    self.skip_ws();
-                    match self.peek() {
-                        None => break,
-                        Some(b']') => {
-                            self.i += 1;
-                            break;
-                        }
-                        Some(b',') => self.i += 1,
-                        Some(_) => {
-                            let p = format!("{path}[{k}]");
-                            let before = self.i;
-                            let v = self.value(&p);
-                            self.out.push(Entry {
-                                path: p,
-                                key: v.clone(),
-                                value: v,
-                            });
-                            k += 1;
-                            if self.i == before {
-                                self.i += 1;
-                            }
-                        }
-                    }
-                }
+                self.list(b']', |s, k| {
+                    let p = format!("{path}[{k}]");
+                    let v = s.value(&p);
+                    s.out.push(Entry {
+                        path: p,
+                        key: v.clone(),
+                        value: v,
+                    });
+                });
                 start..self.i
             }
             Some(b'{') => {
                 self.i += 1;
-                loop {
-                    self.skip_ws();
-                    match self.peek() {
-                        None => break,
-                        Some(b'}') => {
-                            self.i += 1;
-                            break;
-                        }
-                        Some(b',') => self.i += 1,
-                        Some(_) => {
-                            let before = self.i;
-                            let k = self.value(path);
-                            let key = String::from_utf8_lossy(&self.b[k.clone()])
-                                .trim_matches('"')
-                                .to_string();
-                            self.skip_ws();
-                            if self.peek() == Some(b':') {
-                                self.i += 1;
-                                let p = Self::join(path, &key);
-                                let v = self.value(&p);
-                                self.out.push(Entry {
-                                    path: p,
-                                    key: k,
-                                    value: v,
-                                });
-                            }
-                            if self.i == before {
-                                self.i += 1;
-                            }
-                        }
+                self.list(b'}', |s, _| {
+                    let k = s.value(path);
+                    let key = String::from_utf8_lossy(&s.b[k.clone()]).trim_matches('"').to_string();
+                    s.skip_ws();
+                    if s.peek() == Some(b':') {
+                        s.i += 1;
+                        let p = Self::join(path, &key);
+                        let v = s.value(&p);
+                        s.out.push(Entry {
+                            path: p,
+                            key: k,
+                            value: v,
+                        });
                     }
-                }
+                });
                 start..self.i
             }
             Some(b'"') => {
@@ -231,35 +197,46 @@ impl Scanner<'_> {
     /// `( ... )`: named fields if it starts with `ident :`, else tuple elements.
     fn parens(&mut self, path: &str) {
         self.i += 1;
+        self.list(b')', |s, _| {
+            let save = s.i;
+            if let Some(k) = s.ident() {
+                s.skip_ws();
+                if s.peek() == Some(b':') {
+                    s.i += 1;
+                    let key = String::from_utf8_lossy(&s.b[k.clone()]).to_string();
+                    let p = Self::join(path, &key);
+                    let v = s.value(&p);
+                    s.out.push(Entry {
+                        path: p,
+                        key: k,
+                        value: v,
+                    });
+                    return;
+                }
+                s.i = save;
+            }
+            s.value(path);
+        });
+    }
+
+    /// The comma-separated items of a list up to `close` (its opener already
+    /// consumed); `item` parses one, given its index. Every round advances,
+    /// so garbage cannot loop.
+    fn list(&mut self, close: u8, mut item: impl FnMut(&mut Self, usize)) {
+        let mut k = 0;
         loop {
             self.skip_ws();
             match self.peek() {
                 None => return,
-                Some(b')') => {
+                Some(c) if c == close => {
                     self.i += 1;
                     return;
                 }
                 Some(b',') => self.i += 1,
                 Some(_) => {
                     let before = self.i;
-                    let save = self.i;
-                    if let Some(k) = self.ident() {
-                        self.skip_ws();
-                        if self.peek() == Some(b':') {
-                            self.i += 1;
-                            let key = String::from_utf8_lossy(&self.b[k.clone()]).to_string();
-                            let p = Self::join(path, &key);
-                            let v = self.value(&p);
-                            self.out.push(Entry {
-                                path: p,
-                                key: k,
-                                value: v,
-                            });
-                            continue;
-                        }
-                        self.i = save;
-                    }
-                    self.value(path);
+                    item(self, k);
+                    k += 1;
                     if self.i == before {
                         self.i += 1;
                     }
