@@ -95,12 +95,10 @@ fn anl_camry_cold_ftp_against_hot_udds() {
 /// engine's warm-up.
 #[test]
 fn co2mpas_hybrid_cold_wltc() {
-    let dt = 0.1;
+    let dt = CO2MPAS_DT;
     let spec = spec("co2mpas_hev");
     let make = factory_dt("co2mpas_hev", &spec, dt);
-    let m = map("co2mpas_hev");
-    let f = root().join("measured/co2mpas_hev/hev_p0p2_gasoline_WLTP-H.csv.gz");
-    let run = emsc::gap::import::import(&f, &m, dt).unwrap();
+    let run = co2mpas_run();
     // Base: the warm phases (high, extra-high: coolant 83-97 °C) of the same test.
     let warm = run.window(1022.0, f64::INFINITY).unwrap();
     let input = Input {

@@ -101,12 +101,10 @@ fn key_off_window_switches_the_engine_off() {
 /// phase by phase and the engine runs when it ran.
 #[test]
 fn measured_split_follows_the_logged_battery_energy_and_engine() {
-    let dt = 0.1;
+    let dt = CO2MPAS_DT;
     let spec = spec("co2mpas_hev");
     let make = factory_dt("co2mpas_hev", &spec, dt);
-    let m = map("co2mpas_hev");
-    let f = root().join("measured/co2mpas_hev/hev_p0p2_gasoline_WLTP-H.csv.gz");
-    let run = emsc::gap::import::import(&f, &m, dt).unwrap();
+    let run = co2mpas_run();
     let fx = RunEffects {
         measured_split: true,
         ..Default::default()

@@ -79,11 +79,7 @@ impl Run {
                 self.name
             ));
         }
-        let starts = if self.blocks.is_empty() {
-            Vec::new()
-        } else {
-            self.blocks.clone()
-        };
+        let starts = &self.blocks;
         if !self.coarse.is_empty() {
             let on_edge = |k: usize| k == self.n || starts.contains(&k);
             if !(on_edge(a) && on_edge(b)) {

@@ -68,6 +68,15 @@ pub fn runs(dir: &str, map: &ColumnMap, keep: impl Fn(&str) -> bool) -> Vec<Run>
     files.par_iter().map(|f| import::import(f, map, DT).unwrap()).collect()
 }
 
+/// Model step of the CO2MPAS hybrid's replays (its strategy needs ≤ 0.2 s).
+pub const CO2MPAS_DT: f64 = 0.1;
+
+/// The CO2MPAS hybrid's one run (its cold WLTC) on the `CO2MPAS_DT` grid.
+pub fn co2mpas_run() -> Run {
+    let f = root().join("measured/co2mpas_hev/hev_p0p2_gasoline_WLTP-H.csv.gz");
+    import::import(&f, &map("co2mpas_hev"), CO2MPAS_DT).unwrap()
+}
+
 pub fn pearson(x: &[f64], y: &[f64]) -> f64 {
     let n = x.len() as f64;
     let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
