@@ -91,6 +91,18 @@ fn no_deadband(op1: BinOp, k1: f64, op2: BinOp, k2: f64) -> bool {
     }
 }
 
+/// Two untimed guards that switch one way and back on one threshold of the
+/// same quantity with no deadband: (the quantity, the first and the second
+/// constant).
+fn one_threshold<'a>(p: &'a Program, up: &'a HExpr, down: &'a HExpr) -> Option<(&'a HExpr, &'a HExpr, &'a HExpr)> {
+    if uses_timing(p, up) || uses_timing(p, down) {
+        return None;
+    }
+    let (q1, op1, k1, c1) = threshold(p, up, false, 0)?;
+    let (q2, op2, k2, c2) = threshold(p, down, false, 0)?;
+    (same(p, q1, q2) && no_deadband(op1, k1, op2, k2)).then_some((q1, c1, c2))
+}
+
 pub fn check(ctx: &LintCtx, out: &mut Vec<Diagnostic>) {
     let p = ctx.program;
     for m in &p.machines {
@@ -98,17 +110,9 @@ pub fn check(ctx: &LintCtx, out: &mut Vec<Diagnostic>) {
             for (bi, b) in m.states.iter().enumerate().skip(ai + 1) {
                 'pair: for t1 in a.transitions.iter().filter(|t| t.target.ix() == bi) {
                     for t2 in b.transitions.iter().filter(|t| t.target.ix() == ai) {
-                        if uses_timing(p, &t1.guard) || uses_timing(p, &t2.guard) {
-                            continue;
-                        }
-                        let (Some((q1, op1, k1, c1)), Some((q2, op2, k2, c2))) =
-                            (threshold(p, &t1.guard, false, 0), threshold(p, &t2.guard, false, 0))
-                        else {
+                        let Some((q1, c1, c2)) = one_threshold(p, &t1.guard, &t2.guard) else {
                             continue;
                         };
-                        if !same(p, q1, q2) || !no_deadband(op1, k1, op2, k2) {
-                            continue;
-                        }
                         let q = ctx.text(q1.span);
                         out.push(
                             Diagnostic::warning(
@@ -135,17 +139,9 @@ pub fn check(ctx: &LintCtx, out: &mut Vec<Diagnostic>) {
         }
     }
     for l in &p.latches {
-        if uses_timing(p, &l.set) || uses_timing(p, &l.reset) {
-            continue;
-        }
-        let (Some((q1, op1, k1, c1)), Some((q2, op2, k2, c2))) =
-            (threshold(p, &l.set, false, 0), threshold(p, &l.reset, false, 0))
-        else {
+        let Some((q1, c1, c2)) = one_threshold(p, &l.set, &l.reset) else {
             continue;
         };
-        if !same(p, q1, q2) || !no_deadband(op1, k1, op2, k2) {
-            continue;
-        }
         let q = ctx.text(q1.span);
         out.push(
             Diagnostic::warning("EMS105", format!("`latch` sets and resets on one threshold of `{q}`"))
