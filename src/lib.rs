@@ -11,6 +11,7 @@ pub mod cycle;
 pub mod diag;
 pub mod gap;
 pub mod hcu;
+pub mod identify;
 pub mod lint;
 pub mod lower;
 pub mod physics;

@@ -28,6 +28,8 @@ enum Command {
     Run(cli::run::RunArgs),
     /// Diagnose the sim-to-real gap on measured runs.
     Gap(cli::gap::GapArgs),
+    /// Identify a strategy's free calibration (`fit`) from measured runs.
+    Identify(cli::identify::IdentifyArgs),
 }
 
 fn main() -> ExitCode {
@@ -38,5 +40,6 @@ fn main() -> ExitCode {
         Command::Explain(a) => cli::explain::main(a),
         Command::Run(a) => cli::run::main(a),
         Command::Gap(a) => cli::gap::main(a),
+        Command::Identify(a) => cli::identify::main(a),
     }
 }

@@ -105,7 +105,7 @@ fn split_window(p: &Path) -> miette::Result<(PathBuf, Option<(f64, f64)>)> {
     Ok((PathBuf::from(file), Some((from, to))))
 }
 
-fn load_runs(paths: &[PathBuf], map: &columns::ColumnMap, dt: f64) -> miette::Result<Vec<import::Run>> {
+pub fn load_runs(paths: &[PathBuf], map: &columns::ColumnMap, dt: f64) -> miette::Result<Vec<import::Run>> {
     use rayon::prelude::*;
     let mut plain = Vec::new();
     let mut windows = Vec::new();
@@ -126,6 +126,13 @@ fn load_runs(paths: &[PathBuf], map: &columns::ColumnMap, dt: f64) -> miette::Re
     Ok(runs)
 }
 
+/// Read and parse a column map.
+pub fn load_map(path: &Path) -> miette::Result<columns::ColumnMap> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| miette::miette!("cannot read column map `{}`: {e}", path.display()))?;
+    Ok(columns::parse(&path.display().to_string(), &text)?)
+}
+
 pub fn main(a: GapArgs) -> ExitCode {
     if let Err(e) = super::check_step(a.dt) {
         eprintln!("{e:?}");
@@ -138,14 +145,10 @@ pub fn main(a: GapArgs) -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    let map_text = match std::fs::read_to_string(&a.columns) {
-        Ok(s) => s,
-        Err(e) => return fail(format!("cannot read column map `{}`: {e}", a.columns.display())),
-    };
-    let map = match columns::parse(&a.columns.display().to_string(), &map_text) {
+    let map = match load_map(&a.columns) {
         Ok(m) => m,
         Err(e) => {
-            eprintln!("{:?}", miette::Report::new(e));
+            eprintln!("{e:?}");
             return ExitCode::from(1);
         }
     };

@@ -2,6 +2,7 @@ pub mod build;
 pub mod check;
 pub mod explain;
 pub mod gap;
+pub mod identify;
 pub mod run;
 pub mod strategy;
 pub mod vehicle;

@@ -165,6 +165,70 @@ impl<'a> Checker<'a> {
             }
         };
         self.prog.params[i].value = value;
+        if let Some(f) = &d.fit {
+            let ty = self.prog.params[i].ty;
+            let Some((lo, hi)) = self.fit_range(f, ty, &d.name.name, "param") else {
+                return;
+            };
+            if !value.is_nan() && !(lo..=hi).contains(&value) {
+                let shown = |x: f64| format!("{}", x / scale);
+                let unit = self.prog.params[i]
+                    .unit
+                    .as_ref()
+                    .map(|u| u.text.clone())
+                    .filter(|t| t != "1")
+                    .unwrap_or_default();
+                let at = d.value.as_ref().map(|v| v.span).unwrap_or(d.name.span);
+                self.err(
+                    Diagnostic::error(
+                        Code::InvalidValue,
+                        format!("the value of `{}` lies outside its fit range", d.name.name),
+                    )
+                    .label(at, format!("{} {unit}", shown(value)))
+                    .label(f.span, format!("searched within [{}, {}] {unit}", shown(lo), shown(hi)))
+                    .help("widen the range so that it holds the prior value, or change the value"),
+                );
+            }
+            self.prog.params[i].fit = Some(Fit { lo, hi, span: f.span });
+        }
+    }
+
+    /// The SI range of a `fit` clause; a param must give one (the search
+    /// needs bounds), a table may leave its cells unbounded.
+    fn fit_range(&mut self, f: &ast::FitDecl, ty: Ty, name: &str, what: &str) -> Option<(f64, f64)> {
+        let Some((lo, hi)) = &f.range else {
+            if what == "param" {
+                self.err(
+                    Diagnostic::error(Code::InvalidValue, format!("free param `{name}` has no search range"))
+                        .label(f.span, "`fit` without a range")
+                        .help("write the range the identification may search, e.g. `fit in [10 km/h, 40 km/h]`"),
+                );
+                return None;
+            }
+            return Some((f64::NEG_INFINITY, f64::INFINITY));
+        };
+        let ctx = Ctx {
+            constant: true,
+            ..Ctx::default()
+        };
+        let (hl, hh) = (self.expr(lo, &ctx), self.expr(hi, &ctx));
+        let probe = HExpr {
+            kind: HKind::Const(0.0),
+            ty,
+            span: f.span,
+        };
+        self.same_ty(&probe, &hl, "the value and its fit range");
+        self.same_ty(&probe, &hh, "the value and its fit range");
+        let (a, b) = (const_eval(&hl, &self.prog.params)?, const_eval(&hh, &self.prog.params)?);
+        if a >= b || a.is_nan() || b.is_nan() {
+            self.err(
+                Diagnostic::error(Code::InvalidValue, format!("empty fit range of `{name}`"))
+                    .label(lo.span.join(hi.span), "the lower bound must be below the upper bound")
+                    .help("write the range as `fit in [low, high]`"),
+            );
+            return None;
+        }
+        Some((a, b))
     }
 
     pub(crate) fn bind_tables(&mut self) {
@@ -178,6 +242,34 @@ impl<'a> Checker<'a> {
     }
 
     fn bind_table(&mut self, t: usize, d: &ast::TableDecl) {
+        self.bind_table_data(t, d);
+        let Some(f) = &d.fit else { return };
+        let ty = Ty::Num(self.prog.tables[t].out_unit.dim);
+        let Some((lo, hi)) = self.fit_range(f, ty, &d.name.name, "table") else {
+            return;
+        };
+        let tab = &self.prog.tables[t];
+        if let Some(x) = tab.data.iter().find(|x| !(lo..=hi).contains(*x)) {
+            let scale = tab.out_unit.scale;
+            let unit = tab.out_unit.text.clone();
+            let (x, name_span) = (*x / scale, d.name.span);
+            self.err(
+                Diagnostic::error(
+                    Code::InvalidValue,
+                    format!("table `{}` has a cell outside its fit range", d.name.name),
+                )
+                .label(name_span, format!("a cell holds {x} {unit}"))
+                .label(
+                    f.span,
+                    format!("searched within [{}, {}] {unit}", lo / scale, hi / scale),
+                )
+                .help("widen the range so that it holds every prior cell, or change the data"),
+            );
+        }
+        self.prog.tables[t].fit = Some(Fit { lo, hi, span: f.span });
+    }
+
+    fn bind_table_data(&mut self, t: usize, d: &ast::TableDecl) {
         let cal = self.opts.calibration.and_then(|c| c.tables.get(&d.name.name));
         let scales: Vec<f64> = self.prog.tables[t].axes.iter().map(|a| a.unit.scale).collect();
         let out_scale = self.prog.tables[t].out_unit.scale;

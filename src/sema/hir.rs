@@ -133,6 +133,18 @@ pub struct ParamInfo {
     /// SI value.
     pub value: f64,
     pub from_calibration: bool,
+    /// Free for `emsc identify` within this SI range.
+    pub fit: Option<Fit>,
+}
+
+/// A calibration value `emsc identify` may move: `fit in [lo, hi]` (SI; a
+/// table marked `fit` without a range has ±∞).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fit {
+    pub lo: f64,
+    pub hi: f64,
+    /// The `fit …` clause.
+    pub span: Span,
 }
 
 #[derive(Clone, Debug)]
@@ -153,6 +165,8 @@ pub struct TableInfo {
     pub data: Vec<f64>,
     pub extrapolate: bool,
     pub from_calibration: bool,
+    /// Every cell free for `emsc identify` within this SI range.
+    pub fit: Option<Fit>,
 }
 
 #[derive(Clone, Debug)]

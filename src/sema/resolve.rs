@@ -114,6 +114,7 @@ impl<'a> Checker<'a> {
                         unit,
                         value: f64::NAN,
                         from_calibration: false,
+                        fit: None,
                     });
                     self.param_ast.push(d);
                     self.define(&d.name, Sym::Param(id));
@@ -148,6 +149,7 @@ impl<'a> Checker<'a> {
                         data: Vec::new(),
                         extrapolate: false,
                         from_calibration: d.body.is_none(),
+                        fit: None,
                     });
                     self.define(&d.name, Sym::Table(id));
                 }

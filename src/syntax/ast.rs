@@ -71,6 +71,15 @@ pub struct ParamDecl {
     pub name: Ident,
     pub ty: TypeRef,
     pub value: Option<Expr>,
+    /// `fit in [lo, hi]`: free for `emsc identify`.
+    pub fit: Option<FitDecl>,
+    pub span: Span,
+}
+
+/// `fit` or `fit in [lo, hi]` after a param's value or a table's unit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitDecl {
+    pub range: Option<(Expr, Expr)>,
     pub span: Span,
 }
 
@@ -110,6 +119,8 @@ pub struct TableDecl {
     pub name: Ident,
     pub axes: Vec<Axis>,
     pub out_unit: UnitRef,
+    /// `fit` (optionally with a range for every cell): free for `emsc identify`.
+    pub fit: Option<FitDecl>,
     /// Inline data; `None` means the vehicle's calibration supplies it.
     pub body: Option<TableBody>,
     pub span: Span,

@@ -338,6 +338,7 @@ fn rule_name(r: &Rule) -> String {
         Rule::input_decl => "`input`".into(),
         Rule::output_decl => "`output`".into(),
         Rule::param_decl => "`param`".into(),
+        Rule::fit | Rule::kw_fit => "`fit in [low, high]`".into(),
         Rule::table_decl => "`table`".into(),
         Rule::signal_decl => "`signal`".into(),
         Rule::machine_decl => "`machine`".into(),
@@ -434,12 +435,7 @@ fn build_item(p: Pair<Rule>) -> Item {
                 match c.as_rule() {
                     Rule::ident => names.push(ident(c)),
                     Rule::type_ref => ty = Some(type_ref(c)),
-                    Rule::range => {
-                        let mut r = c.into_inner();
-                        let lo = expr(r.next().unwrap_or_else(|| unreachable!("range lo")));
-                        let hi = expr(r.next().unwrap_or_else(|| unreachable!("range hi")));
-                        range = Some((lo, hi));
-                    }
+                    Rule::range => range = Some(range_of(c)),
                     r => unreachable!("rule {r:?} in input"),
                 }
             }
@@ -455,7 +451,15 @@ fn build_item(p: Pair<Rule>) -> Item {
             let mut c = p.into_inner();
             let name = ident(c.next().unwrap_or_else(|| unreachable!("name")));
             let ty = type_ref(c.next().unwrap_or_else(|| unreachable!("type")));
-            let value = c.next().map(expr);
+            let mut value = None;
+            let mut fit = None;
+            for x in c {
+                match x.as_rule() {
+                    Rule::expr => value = Some(expr(x)),
+                    Rule::fit => fit = Some(fit_decl(x)),
+                    r => unreachable!("rule {r:?} in param/output"),
+                }
+            }
             if rule == Rule::output_decl {
                 Item::Output(OutputDecl {
                     name,
@@ -468,6 +472,7 @@ fn build_item(p: Pair<Rule>) -> Item {
                     name,
                     ty,
                     value,
+                    fit,
                     span: sp,
                 })
             }
@@ -510,6 +515,7 @@ fn build_item(p: Pair<Rule>) -> Item {
             let mut axes = Vec::new();
             let mut out_unit = None;
             let mut body = None;
+            let mut fit = None;
             for c in p.into_inner() {
                 match c.as_rule() {
                     Rule::ident => name = Some(ident(c)),
@@ -521,6 +527,7 @@ fn build_item(p: Pair<Rule>) -> Item {
                     }
                     Rule::unit => out_unit = Some(unit_ref(c)),
                     Rule::table_body => body = Some(table_body(c)),
+                    Rule::fit => fit = Some(fit_decl(c)),
                     r => unreachable!("rule {r:?} in table"),
                 }
             }
@@ -528,6 +535,7 @@ fn build_item(p: Pair<Rule>) -> Item {
                 name: name.unwrap_or_else(|| unreachable!("table name")),
                 axes,
                 out_unit: out_unit.unwrap_or_else(|| unreachable!("table unit")),
+                fit,
                 body,
                 span: sp,
             })
@@ -567,6 +575,19 @@ fn build_item(p: Pair<Rule>) -> Item {
         }
         r => unreachable!("rule {r:?} as item"),
     }
+}
+
+fn range_of(p: Pair<Rule>) -> (Expr, Expr) {
+    let mut r = p.into_inner();
+    let lo = expr(r.next().unwrap_or_else(|| unreachable!("range lo")));
+    let hi = expr(r.next().unwrap_or_else(|| unreachable!("range hi")));
+    (lo, hi)
+}
+
+fn fit_decl(p: Pair<Rule>) -> FitDecl {
+    let sp = span(&p);
+    let range = p.into_inner().find(|c| c.as_rule() == Rule::range).map(range_of);
+    FitDecl { range, span: sp }
 }
 
 fn table_body(p: Pair<Rule>) -> TableBody {

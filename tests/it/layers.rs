@@ -40,6 +40,15 @@ const ALLOWED: &[(&str, &[&str])] = &[
         "gap",
         &["setup", "sim", "vehicle", "cycle", "physics", "diag", "units", "hcu"],
     ),
+    // Strategy identification: the compiled program (its free values and
+    // spans) replayed on logs imported by `gap::import`.
+    (
+        "identify",
+        &[
+            "gap", "setup", "compile", "vm", "sema", "syntax", "sim", "vehicle", "cycle", "physics", "diag", "units",
+            "hcu",
+        ],
+    ),
 ];
 
 fn rs_files(dir: &Path, out: &mut Vec<PathBuf>) {

@@ -1,0 +1,185 @@
+//! `emsc identify`: fit a strategy's free calibration (`fit`) to measured
+//! runs by open-loop replay, write the identified strategy (docs/identify.md).
+
+use super::gap::{load_map, load_runs, Format};
+use emsc::identify::{self, Agreement, Input, Report};
+use emsc::setup::SetupOptions;
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args, Debug)]
+pub struct IdentifyArgs {
+    /// Strategy (`.ems`) whose values marked `fit` are identified.
+    #[arg(long)]
+    pub strategy: PathBuf,
+    /// Vehicle file (`vehicles/*.ron`).
+    #[arg(long)]
+    pub vehicle: PathBuf,
+    /// Column map (`measured/<dataset>.ron`).
+    #[arg(long)]
+    pub columns: PathBuf,
+    /// Runs to fit on: CSV files or folders of them; `FILE@FROM:TO` takes
+    /// the part between FROM and TO s.
+    #[arg(long, num_args = 1.., required = true)]
+    pub runs: Vec<PathBuf>,
+    /// Runs only judged, never fitted on.
+    #[arg(long, num_args = 1..)]
+    pub holdout: Vec<PathBuf>,
+    /// Write the identified strategy here.
+    #[arg(long, value_name = "OUT.ems")]
+    pub emit: Option<PathBuf>,
+    /// Only replay the strategy as it is and report the agreement.
+    #[arg(long)]
+    pub replay_only: bool,
+    /// Step of the replay, s (the logs are resampled to it).
+    #[arg(long, default_value_t = 0.5, value_name = "S")]
+    pub dt: f64,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+fn pct(x: f64) -> String {
+    format!("{:5.1} %", 100.0 * x)
+}
+
+fn secs(x: Option<f64>) -> String {
+    x.map(|s| format!("{s:.1} s")).unwrap_or_else(|| "n/a".into())
+}
+
+fn line(out: &mut String, label: &str, a: &Agreement) {
+    let _ = writeln!(
+        out,
+        "  {label:<22} on-agreement {}  F1 {:.3}  on-share log {} / replica {}  starts matched {}/{} (median {}, p90 {})  stops {}/{} (median {})",
+        pct(a.engine_on_agreement),
+        a.engine_on_f1,
+        pct(a.logged_on_share),
+        pct(a.replica_on_share),
+        a.starts.matched,
+        a.starts.logged,
+        secs(a.starts.median_abs_s),
+        secs(a.starts.p90_abs_s),
+        a.stops.matched,
+        a.stops.logged,
+        secs(a.stops.median_abs_s),
+    );
+}
+
+fn text(r: &Report) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "identify {} on {}", r.strategy, r.vehicle);
+    let _ = writeln!(o, "fitted on: {}", r.fit_runs.join(", "));
+    if !r.holdout_runs.is_empty() {
+        let _ = writeln!(o, "held out:  {}", r.holdout_runs.join(", "));
+    }
+    let _ = writeln!(o, "\nvalues ({} strategy compiles + replays):", r.evaluations);
+    for v in &r.values {
+        let range = match (v.lo, v.hi) {
+            (Some(a), Some(b)) => format!("[{a}, {b}]"),
+            _ => "unbounded".into(),
+        };
+        let note = match (v.role, v.at_bound) {
+            (identify::search::Role::Unidentified, _) => "  not identifiable from these runs: prior kept",
+            (_, true) => "  AT A BOUND of its range",
+            _ => "",
+        };
+        let _ = writeln!(
+            o,
+            "  {:<28} {:>10} -> {:>10} {:<5} {:<18} {:?}{note}",
+            v.name,
+            identify::emit::short(v.prior),
+            identify::emit::short(v.fitted),
+            v.unit,
+            range,
+            v.role
+        );
+    }
+    let _ = writeln!(
+        o,
+        "\nagreement (engine on, outside ±1 s of the log's starts and stops):"
+    );
+    line(&mut o, "fit runs, prior", &r.fit_prior);
+    line(&mut o, "fit runs, identified", &r.fit_identified);
+    if let (Some(p), Some(i)) = (&r.holdout_prior, &r.holdout_identified) {
+        line(&mut o, "held out, prior", p);
+        line(&mut o, "held out, identified", i);
+    }
+    for (label, a) in [
+        ("fit runs", Some(&r.fit_identified)),
+        ("held out", r.holdout_identified.as_ref()),
+    ] {
+        let Some(a) = a else { continue };
+        if let (Some(e), Some(s)) = (a.machine_power_rmse_w, a.machine_power_rms_w) {
+            let _ = writeln!(
+                o,
+                "  machine power error ({label}): RMSE {:.2} kW of RMS {:.2} kW",
+                e / 1e3,
+                s / 1e3
+            );
+        }
+    }
+    if !r.assumptions.is_empty() {
+        let _ = writeln!(o, "\nassumed (not in the logs):");
+        for a in &r.assumptions {
+            let _ = writeln!(o, "  {a}");
+        }
+    }
+    o
+}
+
+pub fn main(a: IdentifyArgs) -> ExitCode {
+    match run(a) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{e:?}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn run(a: IdentifyArgs) -> miette::Result<()> {
+    super::check_step(a.dt)?;
+    let vehicle = super::vehicle::load(&a.vehicle)?;
+    let map = load_map(&a.columns)?;
+    let opts = SetupOptions {
+        dt_s: a.dt,
+        ..Default::default()
+    };
+    let setup = super::strategy::setup(vehicle, &a.vehicle, Some(&a.strategy), &opts)?;
+    let fit = load_runs(&a.runs, &map, a.dt)?;
+    let holdout = load_runs(&a.holdout, &map, a.dt)?;
+    if a.replay_only {
+        let mut all = fit;
+        all.extend(holdout);
+        let (each, pooled) = identify::replay_runs(&setup, &all)?;
+        let out = match a.format {
+            Format::Json => serde_json::to_string_pretty(&serde_json::json!({ "runs": each.iter().map(|(n, g)| serde_json::json!({"name": n, "agreement": g})).collect::<Vec<_>>(), "pooled": pooled }))
+                .map_err(|e| miette::miette!("{e}"))?,
+            Format::Text => {
+                let mut o = format!("replay of {} on {} (open loop)\n", setup.strategy.name, setup.vehicle.file.name);
+                for (n, g) in &each {
+                    line(&mut o, n, g);
+                }
+                line(&mut o, "pooled", &pooled);
+                o
+            }
+        };
+        let _ = std::io::stdout().write_all(out.as_bytes());
+        return Ok(());
+    }
+    let found = identify::identify(&Input {
+        setup: &setup,
+        fit: &fit,
+        holdout: &holdout,
+    })?;
+    if let Some(p) = &a.emit {
+        std::fs::write(p, &found.text).map_err(|e| miette::miette!("cannot write `{}`: {e}", p.display()))?;
+    }
+    let out = match a.format {
+        Format::Text => text(&found.report),
+        Format::Json => serde_json::to_string_pretty(&found.report).map_err(|e| miette::miette!("{e}"))? + "\n",
+    };
+    let _ = std::io::stdout().write_all(out.as_bytes());
+    Ok(())
+}

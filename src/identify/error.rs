@@ -1,0 +1,42 @@
+//! Why a strategy could not be identified or replayed.
+
+/// Every way `emsc identify` can refuse its input.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+pub enum IdentifyError {
+    #[error("strategy {strategy} marks nothing as free: there is nothing to identify")]
+    #[diagnostic(
+        code(emsc::identify::nothing_free),
+        help("mark a value free with `fit`: `param v_stop : km/h = 22 km/h fit in [10 km/h, 40 km/h];` or `table v_hyb(trq: Nm) -> km/h fit in [0 km/h, 150 km/h] {{ … }}` (docs/identify.md)")
+    )]
+    NothingFree { strategy: String },
+
+    #[error("run `{run}` has no `{channel}` channel: the replay needs it {purpose}")]
+    #[diagnostic(
+        code(emsc::identify::missing_channel),
+        help("map the log's column to `{channel}` in the column map (docs/gap.md lists the channels and units)")
+    )]
+    MissingChannel {
+        run: String,
+        channel: &'static str,
+        purpose: String,
+    },
+
+    #[error("vehicle {vehicle} calibrates `{name}`, which the strategy marks free: the fitted value written into the strategy would be overridden by the vehicle file")]
+    #[diagnostic(
+        code(emsc::identify::calibrated_by_vehicle),
+        help("remove `{name}` from `calibration` in the vehicle file, or do not mark it `fit`")
+    )]
+    CalibratedByVehicle { vehicle: String, name: String },
+
+    #[error("no run to fit on")]
+    #[diagnostic(code(emsc::identify::no_runs), help("name at least one measured run with --runs"))]
+    NoRuns,
+
+    #[error("run `{run}` has {n} steps: too short to compare decisions")]
+    #[diagnostic(code(emsc::identify::short_run), help("use runs of at least 10 s"))]
+    ShortRun { run: String, n: usize },
+
+    #[error("the strategy does not compile with its prior values: {reason}")]
+    #[diagnostic(code(emsc::identify::prior))]
+    Prior { reason: String },
+}

@@ -1,0 +1,347 @@
+//! A measured run turned into what the strategy would have read, step by
+//! step (open loop): speed and acceleration from the log, the driver's wheel
+//! request rebuilt from the road load, mass and measured acceleration, the
+//! gear from engine speed over wheel speed (the vehicle's shift schedule
+//! where the engine is off), SOC, battery energy and temperatures from the
+//! log, component limits from the vehicle's maps. Also what the log says
+//! the car decided: engine on from engine speed, the machines' electrical
+//! power from the battery power.
+
+use super::error::IdentifyError;
+use crate::gap::columns::Channel;
+use crate::gap::import::Run;
+use crate::hcu::{HcuInputs, INPUTS};
+use crate::physics::battery::BatteryState;
+use crate::physics::transmission::GearboxState;
+use crate::sim::Plant;
+
+/// Engine counts as running above this share of its idle speed.
+pub const RUNNING_SHARE_OF_IDLE: f64 = 0.5;
+/// Half-width of the centred difference that gives the acceleration, s.
+const ACCEL_HALF_WINDOW_S: f64 = 1.0;
+
+/// One run ready for open-loop replay.
+#[derive(Clone, Debug)]
+pub struct LogRun {
+    pub name: String,
+    pub dt_s: f64,
+    /// What the strategy reads at each step (the engine-running flag is
+    /// filled in by the replay from the replica's own engine request).
+    pub inputs: Vec<HcuInputs>,
+    /// Engine running according to the log.
+    pub engine_on: Vec<bool>,
+    /// Electrical power of the machines according to the log (battery power
+    /// minus the standstill baseline), W; `None` without a battery power channel.
+    pub machine_power_w: Option<Vec<f64>>,
+    /// The standstill baseline taken off the battery power, W.
+    pub baseline_w: f64,
+    /// Assumptions made for inputs the log does not hold.
+    pub assumed: Vec<String>,
+}
+
+impl LogRun {
+    pub fn n(&self) -> usize {
+        self.inputs.len()
+    }
+}
+
+fn need<'a>(run: &'a Run, c: Channel, purpose: &str) -> Result<&'a [f64], IdentifyError> {
+    run.get(c).ok_or_else(|| IdentifyError::MissingChannel {
+        run: run.name.clone(),
+        channel: c.name(),
+        purpose: purpose.to_string(),
+    })
+}
+
+/// Centred difference over ±1 s (noise of a 1 Hz speed trace would swamp a
+/// one-step difference).
+fn acceleration(v: &[f64], dt: f64) -> Vec<f64> {
+    let h = ((ACCEL_HALF_WINDOW_S / dt).round() as usize).max(1);
+    let n = v.len();
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(h), (k + h).min(n - 1));
+            if b > a {
+                (v[b] - v[a]) / ((b - a) as f64 * dt)
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// Grade (rad) from a grade or elevation channel; flat without either.
+fn grades(run: &Run, v: &[f64], assumed: &mut Vec<String>) -> Vec<f64> {
+    if let Some(g) = run.get(Channel::Grade) {
+        return g.to_vec();
+    }
+    if let Some(z) = run.get(Channel::Elevation) {
+        let n = z.len();
+        let dt = run.dt_s;
+        let h = ((5.0 / dt).round() as usize).max(1);
+        return (0..n)
+            .map(|k| {
+                let (a, b) = (k.saturating_sub(h), (k + h).min(n - 1));
+                let s: f64 = v[a..b].iter().sum::<f64>() * dt;
+                if s > 5.0 {
+                    ((z[b] - z[a]) / s).atan()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+    }
+    assumed.push("grade: no grade or elevation channel, flat road".into());
+    vec![0.0; v.len()]
+}
+
+/// SOC by counting the logged battery current from the vehicle's initial
+/// SOC, when the log has current but no SOC (`None` when it has SOC, or
+/// neither).
+fn derive_soc(run: &Run, plant: &Plant, assumed: &mut Vec<String>) -> Option<Vec<f64>> {
+    if run.has(Channel::Soc) {
+        return None;
+    }
+    let (i, b) = (run.get(Channel::BatteryCurrent)?, plant.battery.as_ref()?);
+    assumed.push(format!(
+        "soc: not logged, counted from the battery current starting at the vehicle's initial {:.1} %",
+        100.0 * b.displayed_soc(plant.soc0)
+    ));
+    let mut soc = plant.soc0;
+    Some(
+        i.iter()
+            .map(|&a| {
+                let shown = b.displayed_soc(soc);
+                soc -= a * run.dt_s / b.capacity_as;
+                shown
+            })
+            .collect(),
+    )
+}
+
+/// Whether the strategy reads the plant signal called `name`.
+fn reads(read: &[usize], name: &str) -> bool {
+    read.iter().any(|&i| INPUTS[i].name == name)
+}
+
+/// Build the open-loop inputs of `run` for a strategy reading the plant
+/// signals `read` (indices into `hcu::INPUTS`).
+pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, IdentifyError> {
+    let n = run.n;
+    if (n as f64) * run.dt_s < 10.0 {
+        return Err(IdentifyError::ShortRun {
+            run: run.name.clone(),
+            n,
+        });
+    }
+    let dt = run.dt_s;
+    let mut assumed = Vec::new();
+    let v = need(run, Channel::Speed, "as the vehicle speed everything is rebuilt from")?;
+    let n_eng = need(
+        run,
+        Channel::EngineSpeed,
+        "to tell when the engine runs (the decisions the strategy is compared with) and which gear is engaged",
+    )?;
+    let a = acceleration(v, dt);
+    let grade = grades(run, v, &mut assumed);
+    let derived_soc = derive_soc(run, plant, &mut assumed);
+    let soc =
+        if reads(read, "soc") || reads(read, "u_ocv") || reads(read, "p_batt_dis_max") || reads(read, "p_batt_chg_max")
+        {
+            match &derived_soc {
+                Some(s) => Some(s.as_slice()),
+                None => Some(need(
+                    run,
+                    Channel::Soc,
+                    "as the state of charge the strategy reads (or `battery_current` to integrate it)",
+                )?),
+            }
+        } else {
+            run.get(Channel::Soc)
+        };
+    let p_batt = if reads(read, "e_batt_used") {
+        Some(need(
+            run,
+            Channel::BatteryPower,
+            "to integrate the battery energy used (`e_batt_used`)",
+        )?)
+    } else {
+        run.get(Channel::BatteryPower)
+    };
+    let coolant = if reads(read, "t_cool") {
+        Some(need(
+            run,
+            Channel::CoolantTemp,
+            "as the coolant temperature the strategy reads (`t_cool`)",
+        )?)
+    } else {
+        run.get(Channel::CoolantTemp)
+    };
+    let t_batt = run.get(Channel::BatteryTemp);
+    if t_batt.is_none() && reads(read, "t_batt") {
+        need(
+            run,
+            Channel::BatteryTemp,
+            "as the battery temperature the strategy reads (`t_batt`)",
+        )?;
+    }
+    let t_amb = run.get(Channel::AmbientTemp);
+    let logged_gear = run.get(Channel::Gear);
+    if reads(read, "user_mode") {
+        assumed.push("user_mode: not logged, Hybrid (0) throughout".into());
+    }
+    if t_batt.is_none() && (reads(read, "p_batt_dis_max") || reads(read, "p_batt_chg_max")) {
+        assumed.push(format!(
+            "battery temperature for the power limits: not logged, {:.0} °C",
+            plant.battery_temp0_c
+        ));
+    }
+
+    let idle = plant
+        .engine
+        .as_ref()
+        .map(|e| e.engine.idle_radps)
+        .unwrap_or(f64::INFINITY);
+    let engine_on: Vec<bool> = n_eng.iter().map(|&w| w > RUNNING_SHARE_OF_IDLE * idle).collect();
+
+    let body = &plant.body;
+    let r = body.wheel_radius_m;
+    let gb = &plant.gearbox;
+    let mut gst = GearboxState::default();
+    let mut e_used = 0.0;
+    let mut inputs = Vec::with_capacity(n);
+    for k in 0..n {
+        let vk = v[k].max(0.0);
+        let road = body.road_forces(vk, grade[k]).total();
+        let trq_req = (body.m_eq_kg * a[k] + if vk > 0.05 || a[k] > 0.0 { road } else { 0.0 }) * r;
+        let w_wheel = vk.max(1.0) / r;
+        let full_load = plant.pedal_torque_nm.min(plant.pedal_power_w / w_wheel).max(1.0);
+        let pedal = if trq_req > 0.0 {
+            (trq_req / full_load).min(1.0).sqrt()
+        } else {
+            0.0
+        };
+        let brake_pedal = if trq_req < 0.0 && plant.brake_capacity_nm > 0.0 {
+            (-trq_req / plant.brake_capacity_nm).min(1.0)
+        } else {
+            0.0
+        };
+        let kickdown = trq_req > 0.0 && pedal >= plant.driver.p.kickdown_pedal;
+        // Gear: logged; else the one whose ratio matches engine over wheel
+        // speed while the engine turns; else the vehicle's shift schedule.
+        let w_w = vk / r;
+        let gear = if let Some(g) = logged_gear {
+            g[k].round().clamp(0.0, gb.n_gears() as f64) as u8
+        } else {
+            gb.select(&mut gst, w_w, vk, pedal, trq_req, kickdown, 0, dt);
+            if engine_on[k] && vk > 2.0 {
+                let matched = (1..=gb.n_gears())
+                    .map(|g| (g, (gb.ratio_total(g) * w_w / n_eng[k] - 1.0).abs()))
+                    .min_by(|x, y| x.1.total_cmp(&y.1));
+                if let Some((g, err)) = matched {
+                    if err < 0.15 {
+                        gst.gear = g;
+                    }
+                }
+            }
+            gst.gear
+        };
+        let ratio = gb.ratio_total(gear);
+        let w_in = w_w * ratio;
+        let eng = plant.engine.as_ref();
+        let w_e = if engine_on[k] { n_eng[k] } else { w_in.max(idle) };
+        let soc_k = soc.map(|s| s[k]).unwrap_or(0.0);
+        let tb = t_batt
+            .map(|t| t[k])
+            .or_else(|| t_amb.map(|t| t[k]))
+            .unwrap_or(plant.battery_temp0_c);
+        let (ocv, lim) = match &plant.battery {
+            Some(b) => {
+                let st = BatteryState {
+                    soc: b.true_soc_from_displayed(soc_k),
+                    temp_c: tb,
+                    peak_budget_s: 1.0,
+                };
+                (b.ocv_v(st.soc), Some(b.power_limits(&st, dt)))
+            }
+            None => (0.0, None),
+        };
+        let p2 = plant
+            .p2
+            .as_ref()
+            .map(|m| m.limits(&crate::physics::motor::MotorState { peak_budget_s: 1.0 }, w_in));
+        let (w_p0, p0) = match &plant.p0 {
+            Some(u) => {
+                let w = n_eng[k] * u.belt_ratio;
+                (
+                    w,
+                    Some(
+                        u.motor
+                            .limits(&crate::physics::motor::MotorState { peak_budget_s: 1.0 }, w),
+                    ),
+                )
+            }
+            None => (0.0, None),
+        };
+        let key_on = !run.key_off.iter().any(|&(x, y)| (x..y).contains(&(k as f64 * dt)));
+        inputs.push(HcuInputs {
+            time_s: k as f64 * dt,
+            v_mps: vk,
+            a_mps2: a[k],
+            v_target_mps: vk,
+            a_target_mps2: a[k],
+            wheel_torque_req_nm: trq_req,
+            wheel_power_req_w: trq_req * w_wheel,
+            pedal,
+            brake_pedal,
+            kickdown,
+            grade_rad: grade[k],
+            soc: soc_k,
+            battery_energy_used_j: e_used,
+            battery_temp_c: tb,
+            battery_ocv_v: ocv,
+            battery_power_dis_max_w: lim.map(|l| l.discharge_w).unwrap_or(0.0),
+            battery_power_chg_max_w: lim.map(|l| l.charge_w).unwrap_or(0.0),
+            gear: gear as f64,
+            ratio_total: ratio,
+            engine_on: false,
+            engine_speed_radps: n_eng[k],
+            engine_torque_max_nm: eng.map(|e| e.engine.torque_max_nm(w_e)).unwrap_or(0.0),
+            coolant_temp_c: coolant.map(|c| c[k]).unwrap_or(0.0),
+            input_shaft_speed_radps: w_in,
+            p0_speed_radps: w_p0,
+            p0_torque_max_nm: p0.map(|l| l.max_nm).unwrap_or(0.0),
+            p0_torque_min_nm: p0.map(|l| l.min_nm).unwrap_or(0.0),
+            p2_speed_radps: w_in,
+            p2_torque_max_nm: p2.map(|l| l.max_nm).unwrap_or(0.0),
+            p2_torque_min_nm: p2.map(|l| l.min_nm).unwrap_or(0.0),
+            user_mode: 0.0,
+            key_on,
+        });
+        if let Some(p) = p_batt {
+            e_used += p[k] * dt;
+        }
+    }
+    // The machines' power: battery power less what it carries at standstill
+    // with the engine off (auxiliaries, DC/DC), the median of those steps.
+    let mut baseline_w = 0.0;
+    let machine_power_w = p_batt.map(|p| {
+        let mut still: Vec<f64> = (0..n).filter(|&k| v[k] < 0.1 && !engine_on[k]).map(|k| p[k]).collect();
+        if still.is_empty() {
+            assumed.push("no standstill with the engine off: battery power taken as the machines' power".into());
+        } else {
+            still.sort_by(f64::total_cmp);
+            baseline_w = still[still.len() / 2];
+        }
+        p.iter().map(|x| x - baseline_w).collect()
+    });
+    Ok(LogRun {
+        name: run.name.clone(),
+        dt_s: dt,
+        inputs,
+        engine_on,
+        machine_power_w,
+        baseline_w,
+        assumed,
+    })
+}

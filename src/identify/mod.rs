@@ -1,0 +1,301 @@
+//! `emsc identify`: read a hybrid's strategy calibration off its logs. The
+//! strategy file marks which values are free (`fit`); the compiled strategy
+//! is replayed open loop on the logs (`replay`), its engine decisions and
+//! machine power compared with the log's (`metrics`), and the free values
+//! searched for the best agreement on the fitting runs (`search`); held-out
+//! runs are only judged. The result is the input file with the fitted
+//! numbers written in (`emit`). Method and limits: `docs/identify.md`.
+
+pub mod emit;
+pub mod error;
+pub mod free;
+pub mod log_inputs;
+pub mod metrics;
+pub mod replay;
+pub mod search;
+
+pub use error::IdentifyError;
+pub use metrics::Agreement;
+
+use crate::gap::import::Run;
+use crate::setup::Setup;
+use free::{Free, Target};
+use log_inputs::LogRun;
+use metrics::Tally;
+use replay::{replay, Decisions};
+use search::{Problem, Role};
+use serde::Serialize;
+
+/// One free value before and after.
+#[derive(Clone, Debug, Serialize)]
+pub struct ValueReport {
+    pub name: String,
+    /// Declared unit; values below are in it.
+    pub unit: String,
+    pub prior: f64,
+    pub fitted: f64,
+    pub lo: Option<f64>,
+    pub hi: Option<f64>,
+    pub role: Role,
+    /// Ended on a bound of its range (the range may be too narrow).
+    pub at_bound: bool,
+}
+
+/// Agreement of one run, before and after.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunReport {
+    pub name: String,
+    /// `fit` or `holdout`.
+    pub set: &'static str,
+    pub prior: Agreement,
+    pub identified: Agreement,
+}
+
+/// Everything `emsc identify` found.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub strategy: String,
+    pub vehicle: String,
+    pub fit_runs: Vec<String>,
+    pub holdout_runs: Vec<String>,
+    pub values: Vec<ValueReport>,
+    /// Pooled over the fitting runs.
+    pub fit_prior: Agreement,
+    pub fit_identified: Agreement,
+    /// Pooled over the held-out runs (nothing of them was used to fit).
+    pub holdout_prior: Option<Agreement>,
+    pub holdout_identified: Option<Agreement>,
+    pub runs: Vec<RunReport>,
+    /// Inputs the logs do not hold and what was assumed for them.
+    pub assumptions: Vec<String>,
+    /// Strategy compiles + replays the search made.
+    pub evaluations: usize,
+}
+
+/// The identified strategy and its report.
+#[derive(Clone, Debug)]
+pub struct Identified {
+    /// The strategy text with the fitted values.
+    pub text: String,
+    pub report: Report,
+}
+
+/// What to identify on.
+pub struct Input<'a> {
+    /// The strategy compiled for the vehicle (with the step the logs were imported at).
+    pub setup: &'a Setup,
+    pub fit: &'a [Run],
+    pub holdout: &'a [Run],
+}
+
+fn logs(setup: &Setup, runs: &[Run]) -> Result<Vec<LogRun>, IdentifyError> {
+    let read: Vec<usize> = setup.compiled.program.inputs.iter().map(|i| i.signal).collect();
+    runs.iter()
+        .map(|r| log_inputs::prepare(r, &setup.plant, &read))
+        .collect()
+}
+
+/// The free values of the setup's strategy, refusing any the vehicle file
+/// calibrates (the fitted value would not take effect).
+pub fn free_values(setup: &Setup) -> Result<Vec<Free>, IdentifyError> {
+    let p = &setup.compiled.program;
+    let free = free::free_values(p);
+    if free.is_empty() {
+        return Err(IdentifyError::NothingFree {
+            strategy: setup.strategy.name.clone(),
+        });
+    }
+    for f in &free {
+        let (name, calibrated) = match f.target {
+            Target::Param(i) => (&p.params[i].name, p.params[i].from_calibration),
+            Target::Cell { table, .. } => (&p.tables[table].name, p.tables[table].from_calibration),
+        };
+        if calibrated {
+            return Err(IdentifyError::CalibratedByVehicle {
+                vehicle: setup.vehicle.file.name.clone(),
+                name: name.clone(),
+            });
+        }
+    }
+    Ok(free)
+}
+
+/// Open-loop replay of the setup's strategy as it is (no fitting): per run
+/// and pooled agreement.
+pub fn replay_runs(setup: &Setup, runs: &[Run]) -> Result<(Vec<(String, Agreement)>, Agreement), IdentifyError> {
+    if runs.is_empty() {
+        return Err(IdentifyError::NoRuns);
+    }
+    let logs = logs(setup, runs)?;
+    let mut vm = setup.controller();
+    let mut pooled = Tally::default();
+    let mut out = Vec::new();
+    for l in &logs {
+        let mut d = Decisions::with_capacity(l.n());
+        replay(&mut vm, &setup.plant, l, &mut d);
+        let mut t = Tally::default();
+        t.add(l, &d, None);
+        pooled.add(l, &d, None);
+        out.push((l.name.clone(), t.finish()));
+    }
+    Ok((out, pooled.finish()))
+}
+
+fn agreement_at(pb: &Problem, x: &[f64]) -> Result<(Agreement, Vec<Agreement>), IdentifyError> {
+    let mut vm = pb.vm_at(x).ok_or_else(|| IdentifyError::Prior {
+        reason: "the identified values do not compile".into(),
+    })?;
+    let mut pooled = Tally::default();
+    let mut each = Vec::new();
+    for l in pb.runs {
+        let mut d = Decisions::with_capacity(l.n());
+        replay(&mut vm, pb.plant, l, &mut d);
+        let mut t = Tally::default();
+        t.add(l, &d, None);
+        pooled.add(l, &d, None);
+        each.push(t.finish());
+    }
+    Ok((pooled.finish(), each))
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.1} %", 100.0 * x)
+}
+
+/// Identify the free values on `input.fit`, judge on `input.holdout`.
+pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
+    let setup = input.setup;
+    if input.fit.is_empty() {
+        return Err(IdentifyError::NoRuns);
+    }
+    let free = free_values(setup)?;
+    let fit_logs = logs(setup, input.fit)?;
+    let hold_logs = logs(setup, input.holdout)?;
+    let program = &setup.compiled.program;
+    let base = setup.vehicle.spec.calibration.clone();
+    let dt_s = setup.compiled.chunk.dt_s;
+    let masks = vec![None; fit_logs.len()];
+    let pb = Problem::new(
+        &setup.strategy,
+        &setup.vehicle,
+        &base,
+        &setup.plant,
+        program,
+        &free,
+        dt_s,
+        &fit_logs,
+        masks,
+    );
+    let found = search::search(&pb);
+    let prior_x: Vec<f64> = free.iter().map(|f| f.prior).collect();
+    let (fit_prior, fit_prior_each) = agreement_at(&pb, &prior_x)?;
+    let (fit_identified, fit_each) = agreement_at(&pb, &found.x)?;
+    let mut runs: Vec<RunReport> = fit_logs
+        .iter()
+        .zip(fit_prior_each.into_iter().zip(fit_each))
+        .map(|(l, (p, i))| RunReport {
+            name: l.name.clone(),
+            set: "fit",
+            prior: p,
+            identified: i,
+        })
+        .collect();
+    let (mut holdout_prior, mut holdout_identified) = (None, None);
+    if !hold_logs.is_empty() {
+        let hp = Problem::new(
+            &setup.strategy,
+            &setup.vehicle,
+            &base,
+            &setup.plant,
+            program,
+            &free,
+            dt_s,
+            &hold_logs,
+            vec![None; hold_logs.len()],
+        );
+        let (p, pe) = agreement_at(&hp, &prior_x)?;
+        let (i, ie) = agreement_at(&hp, &found.x)?;
+        runs.extend(
+            hold_logs
+                .iter()
+                .zip(pe.into_iter().zip(ie))
+                .map(|(l, (p, i))| RunReport {
+                    name: l.name.clone(),
+                    set: "holdout",
+                    prior: p,
+                    identified: i,
+                }),
+        );
+        holdout_prior = Some(p);
+        holdout_identified = Some(i);
+    }
+    let values: Vec<ValueReport> = free
+        .iter()
+        .zip(&found.x)
+        .zip(&found.roles)
+        .map(|((f, &x), &role)| {
+            let tol = 1e-9 * (f.hi - f.lo).abs().max(1.0);
+            ValueReport {
+                name: f.name.clone(),
+                unit: f.unit.clone(),
+                prior: f.shown(f.prior),
+                fitted: f.shown(x),
+                lo: f.lo.is_finite().then(|| f.shown(f.lo)),
+                hi: f.hi.is_finite().then(|| f.shown(f.hi)),
+                role,
+                at_bound: role != Role::Unidentified && ((x - f.lo).abs() < tol || (x - f.hi).abs() < tol),
+            }
+        })
+        .collect();
+    let mut assumptions: Vec<String> = Vec::new();
+    for l in fit_logs.iter().chain(&hold_logs) {
+        for a in &l.assumed {
+            let s = format!("{}: {a}", l.name);
+            if !assumptions.contains(&s) {
+                assumptions.push(s);
+            }
+        }
+    }
+    let fit_names: Vec<String> = fit_logs.iter().map(|l| l.name.clone()).collect();
+    let hold_names: Vec<String> = hold_logs.iter().map(|l| l.name.clone()).collect();
+    let mut block = vec![
+        format!(
+            "fitted on {} (vehicle {})",
+            fit_names.join(", "),
+            setup.vehicle.file.name
+        ),
+        format!(
+            "engine-on agreement on them {} -> {} ({} free values, {} not identifiable from these runs)",
+            pct(fit_prior.engine_on_agreement),
+            pct(fit_identified.engine_on_agreement),
+            free.len(),
+            found.roles.iter().filter(|r| **r == Role::Unidentified).count()
+        ),
+    ];
+    if let (Some(p), Some(i)) = (&holdout_prior, &holdout_identified) {
+        block.push(format!(
+            "held out {}: engine-on agreement {} -> {}",
+            hold_names.join(", "),
+            pct(p.engine_on_agreement),
+            pct(i.engine_on_agreement)
+        ));
+    }
+    let text = emit::rewrite(&setup.strategy.text, &setup.compiled.ast, &free, &found.x, &block);
+    Ok(Identified {
+        text,
+        report: Report {
+            strategy: setup.strategy.name.clone(),
+            vehicle: setup.vehicle.file.name.clone(),
+            fit_runs: fit_names,
+            holdout_runs: hold_names,
+            values,
+            fit_prior,
+            fit_identified,
+            holdout_prior,
+            holdout_identified,
+            runs,
+            assumptions,
+            evaluations: found.evaluations,
+        },
+    })
+}

@@ -1,0 +1,488 @@
+//! The search for the free values: every point is judged by compiling the
+//! strategy with those values and replaying it open loop on the fitting
+//! runs. Decisions are discontinuous in the values, so the search is
+//! derivative-free where they matter:
+//! 1. each value is probed: a value that moves no engine decision but the
+//!    machines' power is a *split* value, one that moves decisions a
+//!    *decision* value, one that moves neither is not identifiable from
+//!    these runs and keeps its prior;
+//! 2. decision values: coordinate scans over their whole range (a coarse
+//!    grid, then a fine one around the best), twice;
+//! 3. split values: Levenberg–Marquardt on the power residual of the steps
+//!    where the replica's engine state is the log's (the power is smooth,
+//!    piecewise linear, in them);
+//! 4. decision values again: Nelder–Mead (argmin) from the scanned point.
+//!
+//! The result is never worse than the prior on the fitting runs: the best
+//! point seen is kept.
+
+use super::free::{calibration, table_span, Free, Target};
+use super::log_inputs::LogRun;
+use super::metrics::{near_transitions, smooth, Tally};
+use super::replay::{replay, Decisions};
+use crate::compile::{compile, CompileInput};
+use crate::diag::SourceFile;
+use crate::hcu::Calibration;
+use crate::sema::hir::Program;
+use crate::setup::Vehicle;
+use crate::sim::Plant;
+use std::cell::RefCell;
+
+/// Weight of the relative power error against the disagreement share.
+pub const POWER_WEIGHT: f64 = 0.25;
+const COARSE_POINTS: usize = 17;
+const FINE_POINTS: usize = 9;
+const SCAN_ROUNDS: usize = 3;
+const LM_ITERS: usize = 6;
+const NM_ITERS: u64 = 400;
+
+/// What a value was found to act on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    Decision,
+    Split,
+    /// Moves nothing in these runs: keeps its prior.
+    Unidentified,
+}
+
+/// One evaluated point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Score {
+    pub disagreement: f64,
+    pub power_error: f64,
+}
+
+impl Score {
+    pub fn cost(&self) -> f64 {
+        self.disagreement + POWER_WEIGHT * self.power_error
+    }
+    const WORST: Score = Score {
+        disagreement: 1.0,
+        power_error: 10.0,
+    };
+}
+
+/// The identification problem: strategy, vehicle, free values, runs.
+pub struct Problem<'a> {
+    pub strategy: &'a SourceFile,
+    pub vehicle: &'a Vehicle,
+    pub base: &'a Calibration,
+    pub plant: &'a Plant,
+    pub program: &'a Program,
+    pub free: &'a [Free],
+    pub dt_s: f64,
+    pub runs: &'a [LogRun],
+    /// Per run, the steps that count (`None`: all).
+    pub masks: Vec<Option<Vec<bool>>>,
+    bufs: RefCell<Vec<Decisions>>,
+    pub evaluations: RefCell<usize>,
+}
+
+impl<'a> Problem<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        strategy: &'a SourceFile,
+        vehicle: &'a Vehicle,
+        base: &'a Calibration,
+        plant: &'a Plant,
+        program: &'a Program,
+        free: &'a [Free],
+        dt_s: f64,
+        runs: &'a [LogRun],
+        masks: Vec<Option<Vec<bool>>>,
+    ) -> Problem<'a> {
+        let bufs = runs.iter().map(|r| Decisions::with_capacity(r.n())).collect();
+        Problem {
+            strategy,
+            vehicle,
+            base,
+            plant,
+            program,
+            free,
+            dt_s,
+            runs,
+            masks,
+            bufs: RefCell::new(bufs),
+            evaluations: RefCell::new(0),
+        }
+    }
+
+    /// The compiled strategy's VM with the free values at `x`, or `None`
+    /// when that point does not compile (e.g. a table made non-monotone
+    /// where the strategy needs it: such a point is simply not taken).
+    pub fn vm_at(&self, x: &[f64]) -> Option<crate::vm::Vm> {
+        let cal = calibration(self.program, self.free, x, self.base);
+        let input = CompileInput::new(self.strategy, Some(self.vehicle.context_with(&cal)), self.dt_s);
+        compile(&input).ok().map(|c| c.vm())
+    }
+
+    /// Replay every run at `x`; the decisions stay in the buffers.
+    fn run_all(&self, x: &[f64]) -> Option<Tally> {
+        *self.evaluations.borrow_mut() += 1;
+        let mut vm = self.vm_at(x)?;
+        let mut bufs = self.bufs.borrow_mut();
+        let mut t = Tally::default();
+        for (i, log) in self.runs.iter().enumerate() {
+            replay(&mut vm, self.plant, log, &mut bufs[i]);
+            t.add_with(log, &bufs[i], self.masks[i].as_deref(), false);
+        }
+        Some(t)
+    }
+
+    pub fn score(&self, x: &[f64]) -> Score {
+        match self.run_all(x) {
+            Some(t) => Score {
+                disagreement: t.disagreement(),
+                power_error: t.power_error(),
+            },
+            None => Score::WORST,
+        }
+    }
+
+    /// Engine decisions of every counted step at `x` (for the probe).
+    fn decisions(&self, x: &[f64]) -> Option<(Vec<bool>, Vec<f64>)> {
+        self.run_all(x)?;
+        let bufs = self.bufs.borrow();
+        let mut on = Vec::new();
+        let mut p = Vec::new();
+        for b in bufs.iter() {
+            on.extend_from_slice(&b.engine_on);
+            p.extend_from_slice(&b.machine_power_w);
+        }
+        Some((on, p))
+    }
+
+    /// Power residuals (replica − log, over the log's power RMS) of the steps
+    /// in `keep`, each the mean over the kept steps within ±2.5 s (a 1 Hz log
+    /// samples the split's one-step transients at random; averaging only
+    /// over kept steps keeps the other steps' errors out).
+    fn residuals(&self, x: &[f64], keep: &[bool], scale: f64) -> Option<Vec<f64>> {
+        self.run_all(x)?;
+        let bufs = self.bufs.borrow();
+        let mut r = Vec::with_capacity(keep.len());
+        let mut j = 0;
+        let (mut num, mut den) = (Vec::new(), Vec::new());
+        for (log, b) in self.runs.iter().zip(bufs.iter()) {
+            let Some(mp) = &log.machine_power_w else { continue };
+            let n = log.n();
+            let kept = &keep[j..j + n];
+            let e: Vec<f64> = (0..n)
+                .map(|k| if kept[k] { b.machine_power_w[k] - mp[k] } else { 0.0 })
+                .collect();
+            let w: Vec<f64> = kept.iter().map(|&k| if k { 1.0 } else { 0.0 }).collect();
+            smooth(&e, log.dt_s, &mut num);
+            smooth(&w, log.dt_s, &mut den);
+            for k in 0..n {
+                if kept[k] {
+                    r.push(num[k] / den[k].max(1e-12) / scale);
+                }
+            }
+            j += n;
+        }
+        Some(r)
+    }
+
+    fn span_of(&self, f: &Free) -> (f64, f64) {
+        let ts = match f.target {
+            Target::Cell { table, .. } => table_span(self.program, table),
+            Target::Param(_) => 0.0,
+        };
+        f.scan_range(ts)
+    }
+}
+
+/// Outcome of the search.
+#[derive(Clone, Debug)]
+pub struct Found {
+    pub x: Vec<f64>,
+    pub roles: Vec<Role>,
+    /// Standard error of each split value (∞ where not estimated), SI.
+    pub std_error: Vec<f64>,
+    pub prior: Score,
+    pub best: Score,
+    pub evaluations: usize,
+}
+
+/// Probe each value by ±10 % of its range and at its ends: what does it move?
+fn probe(pb: &Problem, x0: &[f64]) -> Vec<Role> {
+    let base = pb.decisions(x0);
+    (0..x0.len())
+        .map(|i| {
+            let (lo, hi) = pb.span_of(&pb.free[i]);
+            let d = 0.1 * (hi - lo);
+            let mut role = Role::Unidentified;
+            for to in [x0[i] + d, x0[i] - d, lo, hi] {
+                let mut x = x0.to_vec();
+                x[i] = to.clamp(lo, hi);
+                if x[i] == x0[i] {
+                    continue;
+                }
+                let (Some((on0, p0)), Some((on, p))) = (&base, pb.decisions(&x)) else {
+                    continue;
+                };
+                if on != *on0 {
+                    role = Role::Decision;
+                    break;
+                }
+                if p.iter().zip(p0).any(|(a, b)| (a - b).abs() > 1e-6) {
+                    role = Role::Split;
+                }
+            }
+            role
+        })
+        .collect()
+}
+
+/// One coordinate scan of value `i` over `[lo, hi]` with `n` points.
+fn scan(pb: &Problem, x: &mut [f64], best: &mut Score, i: usize, lo: f64, hi: f64, n: usize) {
+    let x_keep = x[i];
+    let mut arg = x_keep;
+    for k in 0..n {
+        let v = lo + (hi - lo) * k as f64 / (n - 1) as f64;
+        x[i] = v;
+        let s = pb.score(x);
+        // Ties go to the point nearer the prior (no drift on a plateau).
+        let nearer = (v - pb.free[i].prior).abs() < (arg - pb.free[i].prior).abs();
+        if s.cost() < best.cost() - 1e-12 || ((s.cost() - best.cost()).abs() <= 1e-12 && nearer) {
+            *best = s;
+            arg = v;
+        }
+    }
+    x[i] = arg;
+}
+
+fn coordinate_scans(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) {
+    for _ in 0..SCAN_ROUNDS {
+        for &i in which {
+            let (lo, hi) = pb.span_of(&pb.free[i]);
+            scan(pb, x, best, i, lo, hi, COARSE_POINTS);
+            let step = (hi - lo) / (COARSE_POINTS - 1) as f64;
+            let (a, b) = ((x[i] - step).max(lo), (x[i] + step).min(hi));
+            scan(pb, x, best, i, a, b, FINE_POINTS);
+        }
+    }
+}
+
+/// A split value counts as identified when its standard error is below
+/// this share of its scan range (else it keeps its prior).
+pub const SPLIT_SE_SHARE: f64 = 0.05;
+
+/// Levenberg–Marquardt on the split values; returns the standard error of
+/// each (same order as `which`; ∞ where the runs hold no information).
+fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> Vec<f64> {
+    let m = which.len();
+    let mut se = vec![f64::INFINITY; m];
+    if m == 0 || pb.runs.iter().all(|r| r.machine_power_w.is_none()) {
+        return se;
+    }
+    let mut mu = 1e-3;
+    for it in 0..=LM_ITERS {
+        let Some(t) = pb.run_all(x) else { return se };
+        let scale = t.finish().machine_power_rms_w.unwrap_or(1.0).max(1.0);
+        // Keep the steps of traction with the engine on in both (where a split
+        // value acts), away from the log's starts and stops.
+        let keep: Vec<bool> = {
+            let bufs = pb.bufs.borrow();
+            pb.runs
+                .iter()
+                .zip(bufs.iter())
+                .filter(|(l, _)| l.machine_power_w.is_some())
+                .flat_map(|(l, b)| {
+                    let near = near_transitions(&l.engine_on, l.dt_s);
+                    (0..l.n())
+                        .map(move |k| {
+                            l.engine_on[k] && b.engine_on[k] && !near[k] && l.inputs[k].wheel_torque_req_nm > 0.0
+                        })
+                        .collect::<Vec<_>>()
+                })
+                .collect()
+        };
+        let Some(r0) = pb.residuals(x, &keep, scale) else {
+            return se;
+        };
+        let mut jac = nalgebra::DMatrix::<f64>::zeros(r0.len(), m);
+        for (c, &i) in which.iter().enumerate() {
+            let (lo, hi) = pb.span_of(&pb.free[i]);
+            let h = 0.01 * (hi - lo).max(1e-9);
+            let mut xp = x.to_vec();
+            xp[i] = if x[i] + h <= hi { x[i] + h } else { x[i] - h };
+            let dh = xp[i] - x[i];
+            let Some(rp) = pb.residuals(&xp, &keep, scale) else {
+                continue;
+            };
+            if rp.len() != r0.len() {
+                continue;
+            }
+            for k in 0..r0.len() {
+                jac[(k, c)] = (rp[k] - r0[k]) / dh;
+            }
+        }
+        let r = nalgebra::DVector::from_vec(r0);
+        let jtj = jac.transpose() * &jac;
+        // Standard errors at this point: residual variance times the
+        // diagonal of (JᵀJ)⁻¹, with the samples of one averaging window
+        // counted as one (they are not independent).
+        let dof = (r.len() as f64 - m as f64).max(1.0);
+        let window = (super::metrics::POWER_WINDOW_S / pb.dt_s).max(1.0);
+        let s2 = r.norm_squared() / dof * window;
+        let mut reg = jtj.clone();
+        for d in 0..m {
+            reg[(d, d)] += 1e-12;
+        }
+        if let Some(inv) = reg.try_inverse() {
+            for c in 0..m {
+                se[c] = (s2 * inv[(c, c)]).max(0.0).sqrt();
+                if !se[c].is_finite() || jtj[(c, c)] <= 1e-12 {
+                    se[c] = f64::INFINITY;
+                }
+            }
+        }
+        if it == LM_ITERS {
+            break;
+        }
+        let g = jac.transpose() * &r;
+        let mut improved = false;
+        for _ in 0..6 {
+            let mut a = jtj.clone();
+            for d in 0..m {
+                a[(d, d)] += mu * jtj[(d, d)].max(1e-12);
+            }
+            let Some(step) = a.lu().solve(&(-&g)) else { break };
+            let mut xn = x.to_vec();
+            for (c, &i) in which.iter().enumerate() {
+                let (lo, hi) = pb.span_of(&pb.free[i]);
+                xn[i] = (x[i] + step[c]).clamp(lo, hi);
+            }
+            let s = pb.score(&xn);
+            if s.cost() < best.cost() - 1e-12 {
+                *best = s;
+                x.copy_from_slice(&xn);
+                mu = (mu * 0.3).max(1e-9);
+                improved = true;
+                break;
+            }
+            mu *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    se
+}
+
+/// Fit the split values; those the runs do not determine (standard error
+/// above [`SPLIT_SE_SHARE`] of their range) go back to their prior, marked
+/// unidentified, and the rest are fitted again without them.
+fn fit_split(pb: &Problem, x: &mut [f64], best: &mut Score, roles: &mut [Role], se_out: &mut [f64]) {
+    let mut which: Vec<usize> = (0..x.len()).filter(|&i| roles[i] == Role::Split).collect();
+    for _ in 0..3 {
+        let se = lm(pb, x, best, &which);
+        let weak: Vec<usize> = which
+            .iter()
+            .zip(&se)
+            .filter(|(&i, &e)| {
+                let (lo, hi) = pb.span_of(&pb.free[i]);
+                e > SPLIT_SE_SHARE * (hi - lo)
+            })
+            .map(|(&i, _)| i)
+            .collect();
+        for (&i, &e) in which.iter().zip(&se) {
+            se_out[i] = e;
+        }
+        if weak.is_empty() {
+            return;
+        }
+        for &i in &weak {
+            x[i] = pb.free[i].prior;
+            roles[i] = Role::Unidentified;
+        }
+        which.retain(|i| !weak.contains(i));
+        *best = pb.score(x);
+    }
+}
+
+struct NmCost<'p, 'a> {
+    pb: &'p Problem<'a>,
+    x: Vec<f64>,
+    which: Vec<usize>,
+}
+
+impl argmin::core::CostFunction for NmCost<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, p: &Vec<f64>) -> Result<f64, argmin::core::Error> {
+        let mut x = self.x.clone();
+        for (c, &i) in self.which.iter().enumerate() {
+            let (lo, hi) = self.pb.span_of(&self.pb.free[i]);
+            x[i] = p[c].clamp(lo, hi);
+        }
+        Ok(self.pb.score(&x).cost())
+    }
+}
+
+/// Nelder–Mead over the decision values from the scanned point.
+fn refine(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) {
+    if which.is_empty() {
+        return;
+    }
+    let start: Vec<f64> = which.iter().map(|&i| x[i]).collect();
+    let mut simplex = vec![start.clone()];
+    for (c, &i) in which.iter().enumerate() {
+        let (lo, hi) = pb.span_of(&pb.free[i]);
+        let mut v = start.clone();
+        let d = 0.04 * (hi - lo);
+        v[c] = if v[c] + d <= hi { v[c] + d } else { v[c] - d };
+        simplex.push(v);
+    }
+    let cost = NmCost {
+        pb,
+        x: x.to_vec(),
+        which: which.to_vec(),
+    };
+    let Ok(solver) = argmin::solver::neldermead::NelderMead::new(simplex).with_sd_tolerance(1e-7) else {
+        return;
+    };
+    let Ok(res) = argmin::core::Executor::new(cost, solver)
+        .configure(|s| s.max_iters(NM_ITERS))
+        .run()
+    else {
+        return;
+    };
+    let Some(p) = res.state().best_param.clone() else {
+        return;
+    };
+    let mut xn = x.to_vec();
+    for (c, &i) in which.iter().enumerate() {
+        let (lo, hi) = pb.span_of(&pb.free[i]);
+        xn[i] = p[c].clamp(lo, hi);
+    }
+    let s = pb.score(&xn);
+    if s.cost() < best.cost() - 1e-12 {
+        *best = s;
+        x.copy_from_slice(&xn);
+    }
+}
+
+/// Run the whole search from the priors.
+pub fn search(pb: &Problem) -> Found {
+    let mut x: Vec<f64> = pb.free.iter().map(|f| f.prior).collect();
+    let prior = pb.score(&x);
+    let mut best = prior;
+    let mut roles = probe(pb, &x);
+    let mut std_error = vec![f64::INFINITY; x.len()];
+    let decision: Vec<usize> = (0..x.len()).filter(|&i| roles[i] == Role::Decision).collect();
+    coordinate_scans(pb, &mut x, &mut best, &decision);
+    fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
+    refine(pb, &mut x, &mut best, &decision);
+    fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
+    let evaluations = *pb.evaluations.borrow();
+    Found {
+        x,
+        roles,
+        std_error,
+        prior,
+        best,
+        evaluations,
+    }
+}
