@@ -27,6 +27,11 @@ pub struct IdentifyArgs {
     /// Runs only judged, never fitted on.
     #[arg(long, num_args = 1..)]
     pub holdout: Vec<PathBuf>,
+    /// Time windows `FROM:TO` (s) of the fitting runs held out: replayed
+    /// through (the strategy's state carries over) but never fitted on;
+    /// judged like held-out runs (e.g. two WLTC phases of a one-test log).
+    #[arg(long, num_args = 1.., value_name = "FROM:TO")]
+    pub held_out_windows: Vec<String>,
     /// Write the identified strategy here.
     #[arg(long, value_name = "OUT.ems")]
     pub emit: Option<PathBuf>,
@@ -101,10 +106,27 @@ fn text(r: &Report) -> String {
     );
     line(&mut o, "fit runs, prior", &r.fit_prior);
     line(&mut o, "fit runs, identified", &r.fit_identified);
+    if let (Some(p), Some(i)) = (&r.held_windows_prior, &r.held_windows_identified) {
+        line(&mut o, "held-out windows, prior", p);
+        line(&mut o, "held-out windows, ident.", i);
+    }
     if let (Some(p), Some(i)) = (&r.holdout_prior, &r.holdout_identified) {
         line(&mut o, "held out, prior", p);
         line(&mut o, "held out, identified", i);
     }
+    let b = &r.baseline;
+    let _ = write!(
+        o,
+        "  baseline (depth-4 tree on speed, wheel power, SOC): fit {}",
+        pct(b.fit)
+    );
+    if let Some(x) = b.held_windows {
+        let _ = write!(o, ", held-out windows {}", pct(x));
+    }
+    if let Some(x) = b.holdout {
+        let _ = write!(o, ", held out {}", pct(x));
+    }
+    o.push('\n');
     for (label, a) in [
         ("fit runs", Some(&r.fit_identified)),
         ("held out", r.holdout_identified.as_ref()),
@@ -168,10 +190,26 @@ fn run(a: IdentifyArgs) -> miette::Result<()> {
         let _ = std::io::stdout().write_all(out.as_bytes());
         return Ok(());
     }
+    let mut windows = Vec::new();
+    for w in &a.held_out_windows {
+        let bad = || miette::miette!("--held-out-windows {w}: expected FROM:TO in s (TO may be empty: to the end)");
+        let (x, y) = w.split_once(':').ok_or_else(bad)?;
+        let from: f64 = x.trim().parse().map_err(|_| bad())?;
+        let to: f64 = if y.trim().is_empty() {
+            f64::INFINITY
+        } else {
+            y.trim().parse().map_err(|_| bad())?
+        };
+        if !(from.is_finite() && to > from) {
+            return Err(bad());
+        }
+        windows.push((from, to));
+    }
     let found = identify::identify(&Input {
         setup: &setup,
         fit: &fit,
         holdout: &holdout,
+        held_windows: &windows,
     })?;
     if let Some(p) = &a.emit {
         std::fs::write(p, &found.text).map_err(|e| miette::miette!("cannot write `{}`: {e}", p.display()))?;

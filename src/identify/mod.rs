@@ -6,6 +6,7 @@
 //! runs are only judged. The result is the input file with the fitted
 //! numbers written in (`emit`). Method and limits: `docs/identify.md`.
 
+pub mod baseline;
 pub mod emit;
 pub mod error;
 pub mod free;
@@ -65,6 +66,13 @@ pub struct Report {
     /// Pooled over the held-out runs (nothing of them was used to fit).
     pub holdout_prior: Option<Agreement>,
     pub holdout_identified: Option<Agreement>,
+    /// Held-out windows of the fitting runs, s.
+    pub held_windows: Vec<(f64, f64)>,
+    pub held_windows_prior: Option<Agreement>,
+    pub held_windows_identified: Option<Agreement>,
+    /// A depth-4 decision tree on speed, wheel power and SOC, fitted on the
+    /// same steps: what a stateless rule reaches.
+    pub baseline: Baseline,
     pub runs: Vec<RunReport>,
     /// Inputs the logs do not hold and what was assumed for them.
     pub assumptions: Vec<String>,
@@ -86,6 +94,18 @@ pub struct Input<'a> {
     pub setup: &'a Setup,
     pub fit: &'a [Run],
     pub holdout: &'a [Run],
+    /// Time windows (s) of the fitting runs held out: the replay runs
+    /// through them (the strategy's state carries over) but the fit never
+    /// counts their steps; they are judged like held-out runs.
+    pub held_windows: &'a [(f64, f64)],
+}
+
+/// The depth-4 tree's engine-on agreement on the same steps.
+#[derive(Clone, Debug, Serialize)]
+pub struct Baseline {
+    pub fit: f64,
+    pub holdout: Option<f64>,
+    pub held_windows: Option<f64>,
 }
 
 fn logs(setup: &Setup, runs: &[Run]) -> Result<Vec<LogRun>, IdentifyError> {
@@ -141,21 +161,35 @@ pub fn replay_runs(setup: &Setup, runs: &[Run]) -> Result<(Vec<(String, Agreemen
     Ok((out, pooled.finish()))
 }
 
-fn agreement_at(pb: &Problem, x: &[f64]) -> Result<(Agreement, Vec<Agreement>), IdentifyError> {
+fn agreement_at(
+    pb: &Problem,
+    x: &[f64],
+    masks: &[Option<Vec<bool>>],
+) -> Result<(Agreement, Vec<Agreement>), IdentifyError> {
     let mut vm = pb.vm_at(x).ok_or_else(|| IdentifyError::Prior {
         reason: "the identified values do not compile".into(),
     })?;
     let mut pooled = Tally::default();
     let mut each = Vec::new();
-    for l in pb.runs {
+    for (l, m) in pb.runs.iter().zip(masks) {
         let mut d = Decisions::with_capacity(l.n());
         replay(&mut vm, pb.plant, l, &mut d);
         let mut t = Tally::default();
-        t.add(l, &d, None);
-        pooled.add(l, &d, None);
+        t.add(l, &d, m.as_deref());
+        pooled.add(l, &d, m.as_deref());
         each.push(t.finish());
     }
     Ok((pooled.finish(), each))
+}
+
+/// Per step of `l`: inside one of `windows` (s)?
+fn in_windows(l: &LogRun, windows: &[(f64, f64)]) -> Vec<bool> {
+    (0..l.n())
+        .map(|k| {
+            let t = k as f64 * l.dt_s;
+            windows.iter().any(|&(a, b)| t >= a && t < b)
+        })
+        .collect()
 }
 
 fn pct(x: f64) -> String {
@@ -174,7 +208,11 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
     let program = &setup.compiled.program;
     let base = setup.vehicle.spec.calibration.clone();
     let dt_s = setup.compiled.chunk.dt_s;
-    let masks = vec![None; fit_logs.len()];
+    let windows = input.held_windows;
+    let masks: Vec<Option<Vec<bool>>> = fit_logs
+        .iter()
+        .map(|l| (!windows.is_empty()).then(|| in_windows(l, windows).iter().map(|w| !w).collect()))
+        .collect();
     let pb = Problem::new(
         &setup.strategy,
         &setup.vehicle,
@@ -184,12 +222,18 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
         &free,
         dt_s,
         &fit_logs,
-        masks,
+        masks.clone(),
     );
     let found = search::search(&pb);
     let prior_x: Vec<f64> = free.iter().map(|f| f.prior).collect();
-    let (fit_prior, fit_prior_each) = agreement_at(&pb, &prior_x)?;
-    let (fit_identified, fit_each) = agreement_at(&pb, &found.x)?;
+    let (fit_prior, fit_prior_each) = agreement_at(&pb, &prior_x, &masks)?;
+    let (fit_identified, fit_each) = agreement_at(&pb, &found.x, &masks)?;
+    let tree = baseline::Tree::fit(&fit_logs, &masks);
+    let mut base_line = Baseline {
+        fit: tree.agreement(&fit_logs, &masks),
+        holdout: None,
+        held_windows: None,
+    };
     let mut runs: Vec<RunReport> = fit_logs
         .iter()
         .zip(fit_prior_each.into_iter().zip(fit_each))
@@ -200,8 +244,29 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
             identified: i,
         })
         .collect();
+    let (mut held_windows_prior, mut held_windows_identified) = (None, None);
+    if !windows.is_empty() {
+        let inside: Vec<Option<Vec<bool>>> = fit_logs.iter().map(|l| Some(in_windows(l, windows))).collect();
+        let (p, pe) = agreement_at(&pb, &prior_x, &inside)?;
+        let (i, ie) = agreement_at(&pb, &found.x, &inside)?;
+        runs.extend(
+            fit_logs
+                .iter()
+                .zip(pe.into_iter().zip(ie))
+                .map(|(l, (p, i))| RunReport {
+                    name: format!("{} (held-out windows)", l.name),
+                    set: "holdout",
+                    prior: p,
+                    identified: i,
+                }),
+        );
+        base_line.held_windows = Some(tree.agreement(&fit_logs, &inside));
+        held_windows_prior = Some(p);
+        held_windows_identified = Some(i);
+    }
     let (mut holdout_prior, mut holdout_identified) = (None, None);
     if !hold_logs.is_empty() {
+        let all = vec![None; hold_logs.len()];
         let hp = Problem::new(
             &setup.strategy,
             &setup.vehicle,
@@ -211,10 +276,10 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
             &free,
             dt_s,
             &hold_logs,
-            vec![None; hold_logs.len()],
+            all.clone(),
         );
-        let (p, pe) = agreement_at(&hp, &prior_x)?;
-        let (i, ie) = agreement_at(&hp, &found.x)?;
+        let (p, pe) = agreement_at(&hp, &prior_x, &all)?;
+        let (i, ie) = agreement_at(&hp, &found.x, &all)?;
         runs.extend(
             hold_logs
                 .iter()
@@ -226,6 +291,7 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
                     identified: i,
                 }),
         );
+        base_line.holdout = Some(tree.agreement(&hold_logs, &all));
         holdout_prior = Some(p);
         holdout_identified = Some(i);
     }
@@ -272,6 +338,15 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
             found.roles.iter().filter(|r| **r == Role::Unidentified).count()
         ),
     ];
+    if let (Some(p), Some(i)) = (&held_windows_prior, &held_windows_identified) {
+        let w: Vec<String> = windows.iter().map(|(a, b)| format!("{a}-{b} s")).collect();
+        block.push(format!(
+            "held-out windows {}: engine-on agreement {} -> {}",
+            w.join(", "),
+            pct(p.engine_on_agreement),
+            pct(i.engine_on_agreement)
+        ));
+    }
     if let (Some(p), Some(i)) = (&holdout_prior, &holdout_identified) {
         block.push(format!(
             "held out {}: engine-on agreement {} -> {}",
@@ -293,6 +368,10 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
             fit_identified,
             holdout_prior,
             holdout_identified,
+            held_windows: windows.to_vec(),
+            held_windows_prior,
+            held_windows_identified,
+            baseline: base_line,
             runs,
             assumptions,
             evaluations: found.evaluations,

@@ -267,6 +267,7 @@ fn v3_round_trip() {
         setup: &st,
         fit: &fit,
         holdout: &hold,
+        held_windows: &[],
     })
     .unwrap_or_else(|e| panic!("{e:?}"));
     let r = &found.report;

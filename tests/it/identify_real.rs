@@ -1,0 +1,153 @@
+//! Strategy identification on real data (the CO2MPAS demo's cold WLTC) and
+//! on bad input. Two WLTC phases are fitted, the other two held out (the
+//! replay runs through them, the fit never counts their steps), in both
+//! directions; the identified strategy must beat its prior and the depth-4
+//! tree baseline on the held-out phases.
+use crate::gap_support::{map, root};
+use emsc::diag::SourceFile;
+use emsc::gap::columns::Channel;
+use emsc::gap::import::{import, Run};
+use emsc::identify::{self, IdentifyError, Input};
+use emsc::setup::{load, Setup, SetupOptions, Vehicle};
+
+const DT: f64 = 0.5;
+/// WLTC phase ends of the test, s.
+const LOW: (f64, f64) = (0.0, 589.0);
+const MEDIUM: (f64, f64) = (589.0, 1022.0);
+const HIGH: (f64, f64) = (1022.0, 1477.0);
+const EXTRA_HIGH: (f64, f64) = (1477.0, 1800.0);
+
+fn setup_with(strategy: &str) -> Setup {
+    let v = std::fs::read_to_string(root().join("vehicles/co2mpas_hev.ron")).unwrap();
+    let vehicle = Vehicle::parse(SourceFile::new("vehicles/co2mpas_hev.ron", v)).unwrap();
+    let opts = SetupOptions {
+        dt_s: DT,
+        ..Default::default()
+    };
+    load(vehicle, SourceFile::new("strategies/co2mpas_hev.ems", strategy), &opts).unwrap_or_else(|e| panic!("{e:?}"))
+}
+
+fn strategy() -> String {
+    std::fs::read_to_string(root().join("strategies/co2mpas_hev.ems")).unwrap()
+}
+
+fn run() -> Run {
+    import(
+        &root().join("measured/co2mpas_hev/hev_p0p2_gasoline_WLTP-H.csv.gz"),
+        &map("co2mpas_hev"),
+        DT,
+    )
+    .unwrap()
+}
+
+fn held_out(windows: &[(f64, f64)]) -> identify::Report {
+    let st = setup_with(&strategy());
+    let runs = [run()];
+    let found = identify::identify(&Input {
+        setup: &st,
+        fit: &runs,
+        holdout: &[],
+        held_windows: windows,
+    })
+    .unwrap_or_else(|e| panic!("{e:?}"));
+    // The written strategy compiles for the vehicle.
+    setup_with(&found.text);
+    found.report
+}
+
+#[test]
+fn co2mpas_phases_held_out_both_ways() {
+    for windows in [[MEDIUM, EXTRA_HIGH], [LOW, HIGH]] {
+        let r = held_out(&windows);
+        let (p, i) = (
+            r.held_windows_prior.as_ref().unwrap().engine_on_agreement,
+            r.held_windows_identified.as_ref().unwrap().engine_on_agreement,
+        );
+        let tree = r.baseline.held_windows.unwrap();
+        eprintln!("held out {windows:?}: prior {p:.3}, identified {i:.3}, tree {tree:.3}");
+        assert!(i > p, "identification lowered the held-out agreement: {p} -> {i}");
+        assert!(
+            i > tree,
+            "the depth-4 tree ({tree}) beats the identified strategy ({i})"
+        );
+        // Fitted on the fit phases only: better there than before.
+        assert!(r.fit_identified.engine_on_agreement > r.fit_prior.engine_on_agreement);
+    }
+}
+
+#[test]
+fn nothing_free_is_refused_with_the_way_to_mark_one() {
+    // Every ` fit in [..]` clause removed.
+    let mut plain = strategy();
+    while let Some(a) = plain.find(" fit in [") {
+        let b = a + plain[a..].find(']').unwrap() + 1;
+        plain.replace_range(a..b, "");
+    }
+    let st = setup_with(&plain);
+    let err = identify::identify(&Input {
+        setup: &st,
+        fit: &[run()],
+        holdout: &[],
+        held_windows: &[],
+    })
+    .unwrap_err();
+    assert!(matches!(err, IdentifyError::NothingFree { .. }), "{err:?}");
+    let help = miette::Diagnostic::help(&err).unwrap().to_string();
+    assert!(help.contains("fit in ["), "{help}");
+}
+
+#[test]
+fn a_log_without_engine_speed_names_the_channel_and_its_use() {
+    let st = setup_with(&strategy());
+    let mut r = run();
+    r.channels.remove(&Channel::EngineSpeed);
+    let err = identify::identify(&Input {
+        setup: &st,
+        fit: &[r],
+        holdout: &[],
+        held_windows: &[],
+    })
+    .unwrap_err();
+    match &err {
+        IdentifyError::MissingChannel { channel, purpose, .. } => {
+            assert_eq!(*channel, "engine_speed");
+            assert!(purpose.contains("engine runs"), "{purpose}");
+        }
+        e => panic!("{e:?}"),
+    }
+}
+
+#[test]
+fn a_fit_range_without_its_prior_is_a_located_error() {
+    let text = strategy().replace("= 12 kW fit in [3 kW, 40 kW];", "= 12 kW fit in [15 kW, 40 kW];");
+    let src = SourceFile::new("s.ems", text.as_str());
+    let r = emsc::check(&emsc::CompileInput::new(&src, None, DT));
+    let d = r
+        .diagnostics
+        .iter()
+        .find(|d| d.message.contains("outside its fit range"))
+        .unwrap_or_else(|| panic!("{:?}", r.diagnostics));
+    assert!(d.message.contains("p_hyb_warm"));
+    // Labelled at the value and at the range.
+    let at = |s: &str| text.find(s).unwrap();
+    assert!(d.labels.iter().any(|l| l.span.start == at("12 kW fit")));
+    assert!(d.labels.iter().any(|l| l.span.start == at("fit in [15 kW")));
+    // A free param without a range, and an empty range, are errors too.
+    for (from, to, msg) in [
+        ("= 12 kW fit in [3 kW, 40 kW];", "= 12 kW fit;", "has no search range"),
+        (
+            "= 12 kW fit in [3 kW, 40 kW];",
+            "= 12 kW fit in [40 kW, 3 kW];",
+            "empty fit range",
+        ),
+    ] {
+        let t = strategy().replace(from, to);
+        let src = SourceFile::new("s.ems", t.as_str());
+        let r = emsc::check(&emsc::CompileInput::new(&src, None, DT));
+        assert!(
+            r.diagnostics.iter().any(|d| d.message.contains(msg)),
+            "{msg}: {:?}",
+            r.diagnostics
+        );
+    }
+}
