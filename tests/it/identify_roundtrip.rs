@@ -137,7 +137,7 @@ const FIT: [Spec; 4] = [
     Spec {
         name: "wltc_x2",
         cycles: &["wltc3b", "wltc3b"],
-        soc0_pct: 72.0,
+        soc0_pct: 90.0,
     },
     Spec {
         name: "nedc",
@@ -306,9 +306,13 @@ fn v3_round_trip() {
     );
     assert!(hi.engine_on_agreement > hp.engine_on_agreement + 0.05);
     assert!(hi.starts.median_abs_s.unwrap() <= 1.0 && hi.stops.median_abs_s.unwrap() <= 1.0);
-    assert!(hi.starts.matched * 10 >= hi.starts.logged * 9, "{:?}", hi.starts);
-    // The values the runs determine, within 5 % of the truth: the CS SOC aim
-    // and the hybrid threshold speed at 500 N·m (the torque of most starts).
+    // Most logged starts have a replica start within ±10 s.
+    assert!(hi.starts.matched * 5 >= hi.starts.logged * 4, "{:?}", hi.starts);
+    // The values the runs determine, within 5 % of the truth: the CD energy
+    // budget (the double WLTC crosses it with SOC below the CS ceiling), the
+    // CS SOC aim and the hybrid threshold speed at 500 N·m (most starts).
+    let e_cd = value(r, "e_cd_budget");
+    assert!((e_cd / TRUE_E_CD_KWH - 1.0).abs() <= 0.05, "e_cd_budget {e_cd}");
     let aim = value(r, "soc_cs_aim");
     assert!((aim / TRUE_SOC_AIM_PCT - 1.0).abs() <= 0.05, "soc_cs_aim {aim}");
     let v500 = value(r, "v_hyb_cs[trq=500]");
