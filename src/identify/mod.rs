@@ -339,7 +339,16 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
         ),
     ];
     if let (Some(p), Some(i)) = (&held_windows_prior, &held_windows_identified) {
-        let w: Vec<String> = windows.iter().map(|(a, b)| format!("{a}-{b} s")).collect();
+        let w: Vec<String> = windows
+            .iter()
+            .map(|(a, b)| {
+                if b.is_finite() {
+                    format!("{a}-{b} s")
+                } else {
+                    format!("{a} s-end")
+                }
+            })
+            .collect();
         block.push(format!(
             "held-out windows {}: engine-on agreement {} -> {}",
             w.join(", "),
