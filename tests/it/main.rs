@@ -21,6 +21,7 @@ mod gap_synthetic;
 mod gap_tum;
 mod identify_real;
 mod identify_roundtrip;
+mod identify_truth;
 mod lang_smoke;
 mod layers;
 mod lint_soundness;

@@ -1,0 +1,240 @@
+//! The synthetic truth of the identification round trip, shared by the
+//! test (`identify_roundtrip.rs`) and the bench (`benches/identify.rs`): V3
+//! with its calibration moved, driven in closed loop, logged at 1 Hz with
+//! seeded noise and imported through a column map.
+#![allow(dead_code)]
+use emsc::diag::SourceFile;
+use emsc::gap::columns;
+use emsc::gap::import::{import_text, Run};
+use emsc::setup::{load, Setup, SetupOptions, Vehicle};
+use emsc::sim::{simulate, PlantOptions, SimOptions};
+use std::fmt::Write;
+
+pub const DT_TRUTH: f64 = 0.1;
+pub const DT_FIT: f64 = 0.5;
+
+/// Seeded normal noise (splitmix64 + Box-Muller).
+pub struct Rng(u64);
+impl Rng {
+    fn u(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn n(&mut self) -> f64 {
+        let (a, b) = (self.u(), self.u());
+        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
+    }
+}
+
+pub fn root() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn v3_text() -> String {
+    std::fs::read_to_string(root().join("strategies/v3_p2_phev.ems")).unwrap()
+}
+
+pub fn vehicle() -> Vehicle {
+    let text = std::fs::read_to_string(root().join("vehicles/v3_p2_phev.ron")).unwrap();
+    Vehicle::parse(SourceFile::new("vehicles/v3_p2_phev.ron", text)).unwrap()
+}
+
+pub fn sub(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "V3 strategy no longer has `{from}`");
+    text.replacen(from, to, 1)
+}
+
+/// V3 as shipped, with the five values the truth moves marked free.
+pub fn marked() -> String {
+    let t = v3_text();
+    let t = sub(
+        &t,
+        "param e_cd_budget  : kWh  = 9.3 kWh;",
+        "param e_cd_budget  : kWh  = 9.3 kWh fit in [4 kWh, 13 kWh];",
+    );
+    let t = sub(
+        &t,
+        "param soc_cs_aim   : %    = 13 %;",
+        "param soc_cs_aim   : %    = 13 % fit in [8 %, 16 %];",
+    );
+    let t = sub(
+        &t,
+        "param k_hys        : 1    = 0.85;",
+        "param k_hys        : 1    = 0.85 fit in [0.6, 0.98];",
+    );
+    let t = sub(
+        &t,
+        "table v_hyb_cs(trq: Nm) -> km/h {",
+        "table v_hyb_cs(trq: Nm) -> km/h fit in [10 km/h, 120 km/h] {",
+    );
+    sub(
+        &t,
+        "table trq_lps(g: 1, trq: Nm) -> Nm {",
+        "table trq_lps(g: 1, trq: Nm) -> Nm fit in [0 Nm, 150 Nm] {",
+    )
+}
+
+pub const V_HYB_PRIOR: [f64; 5] = [75.0, 62.0, 48.0, 32.0, 22.0];
+pub const V_HYB_SCALE: f64 = 0.85;
+pub const LPS_SCALE: f64 = 1.3;
+pub const TRUE_E_CD_KWH: f64 = 8.0;
+pub const TRUE_SOC_AIM_PCT: f64 = 11.0;
+pub const TRUE_K_HYS: f64 = 0.8;
+
+/// The truth: V3 with v_hyb_cs −15 %, trq_lps × 1.3, e_cd_budget 8 kWh,
+/// soc_cs_aim 11 %, k_hys 0.8.
+pub fn truth() -> String {
+    let t = v3_text();
+    let t = sub(&t, "= 9.3 kWh;", &format!("= {TRUE_E_CD_KWH} kWh;"));
+    let t = sub(
+        &t,
+        "param soc_cs_aim   : %    = 13 %;",
+        &format!("param soc_cs_aim   : %    = {TRUE_SOC_AIM_PCT} %;"),
+    );
+    let t = sub(&t, "= 0.85;", &format!("= {TRUE_K_HYS};"));
+    let v: Vec<String> = V_HYB_PRIOR.iter().map(|x| format!("{}", x * V_HYB_SCALE)).collect();
+    let t = sub(
+        &t,
+        "data = [75, 62, 48, 32, 22];",
+        &format!("data = [{}];", v.join(", ")),
+    );
+    // Scale every LPS cell: the data rows are the lines of `[..]` after `trq_lps`.
+    let (head, tail) = t.split_at(t.find("table trq_lps").unwrap());
+    let end = tail.find("}").unwrap();
+    let (table, rest) = tail.split_at(end);
+    let (pre, data) = table.split_at(table.find("data").unwrap());
+    let mut scaled = String::new();
+    let mut num = String::new();
+    for c in data.chars() {
+        if c.is_ascii_digit() || c == '.' {
+            num.push(c);
+        } else {
+            if !num.is_empty() {
+                write!(scaled, "{}", num.parse::<f64>().unwrap() * LPS_SCALE).unwrap();
+                num.clear();
+            }
+            scaled.push(c);
+        }
+    }
+    format!("{head}{pre}{scaled}{rest}")
+}
+
+pub struct Spec {
+    pub name: &'static str,
+    /// Bundled cycles driven one after the other.
+    pub cycles: &'static [&'static str],
+    pub soc0_pct: f64,
+}
+
+/// Four runs to fit on, two held out (different cycles and start SOC).
+pub const FIT: [Spec; 4] = [
+    Spec {
+        name: "wltc_x2",
+        cycles: &["wltc3b", "wltc3b"],
+        soc0_pct: 90.0,
+    },
+    Spec {
+        name: "nedc",
+        cycles: &["nedc"],
+        soc0_pct: 8.0,
+    },
+    Spec {
+        name: "artemis_urban",
+        cycles: &["artemis_urban"],
+        soc0_pct: 9.0,
+    },
+    Spec {
+        name: "artemis_motorway",
+        cycles: &["artemis_motorway"],
+        soc0_pct: 12.5,
+    },
+];
+pub const HOLDOUT: [Spec; 2] = [
+    Spec {
+        name: "artemis_rural",
+        cycles: &["artemis_rural"],
+        soc0_pct: 12.0,
+    },
+    Spec {
+        name: "us06",
+        cycles: &["us06", "us06"],
+        soc0_pct: 9.0,
+    },
+];
+
+pub fn cycle_of(s: &Spec) -> emsc::cycle::Cycle {
+    let mut t = Vec::new();
+    let mut v = Vec::new();
+    for name in s.cycles {
+        let c = emsc::cycle::bundled(name).unwrap();
+        let t0 = t.last().map(|x: &f64| x + 1.0).unwrap_or(0.0);
+        t.extend(c.time_s.iter().map(|x| x + t0));
+        v.extend(c.speed_mps.iter().copied());
+    }
+    emsc::cycle::Cycle::from_speed_trace(s.name, t, v)
+}
+
+pub fn setup(strategy: &str, dt: f64, soc0_pct: f64) -> Setup {
+    let opts = SetupOptions {
+        dt_s: dt,
+        plant: PlantOptions {
+            soc0: Some(soc0_pct / 100.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    load(vehicle(), SourceFile::new("v3_p2_phev.ems", strategy), &opts).unwrap_or_else(|e| panic!("{e:?}"))
+}
+
+/// Closed-loop CO2 (g) of `strategy` on `s`.
+pub fn co2_g(strategy: &str, s: &Spec) -> f64 {
+    let st = setup(strategy, DT_TRUTH, s.soc0_pct);
+    let cyc = cycle_of(s).resample(DT_TRUTH).unwrap();
+    let r = simulate(&st.plant, &cyc, &mut st.controller(), &SimOptions::default());
+    let c = r.trace.by_name("co2_rate_gps").unwrap();
+    c.iter().sum::<f64>() * DT_TRUTH
+}
+
+pub const MAP: &str = r#"(dataset: "v3_truth", time: (column: "time_s", unit: "s"), align_max_lag_s: 0.0, channels: [
+  (channel: speed, column: "speed_kmh", unit: "km/h"),
+  (channel: engine_speed, column: "engine_speed_rpm", unit: "rpm"),
+  (channel: soc, column: "soc_pct", unit: "%"),
+  (channel: battery_current, column: "battery_current_a", unit: "A"),
+  (channel: battery_voltage, column: "battery_voltage_v", unit: "V"),
+  (channel: coolant_temp, column: "coolant_temp_c", unit: "degC"),
+])"#;
+
+/// The truth driven over `s`, logged at 1 Hz with noise (speed σ 0.2 km/h,
+/// current σ 1 A), imported through the column map.
+pub fn measured(truth: &str, s: &Spec, seed: u64) -> Run {
+    let st = setup(truth, DT_TRUTH, s.soc0_pct);
+    let cyc = cycle_of(s).resample(DT_TRUTH).unwrap();
+    let r = simulate(&st.plant, &cyc, &mut st.controller(), &SimOptions::default());
+    let tr = &r.trace;
+    let cols = [
+        "speed_kmh",
+        "engine_speed_rpm",
+        "soc_pct",
+        "battery_current_a",
+        "battery_voltage_v",
+        "coolant_temp_c",
+    ];
+    let noise = [0.2, 0.0, 0.0, 1.0, 0.0, 0.0];
+    let data: Vec<&[f64]> = cols.iter().map(|c| tr.by_name(c).unwrap()).collect();
+    let mut rng = Rng(seed);
+    let mut csv = format!("time_s,{}\n", cols.join(","));
+    let every = (1.0 / DT_TRUTH).round() as usize;
+    for k in (0..tr.by_name("time_s").unwrap().len()).step_by(every) {
+        write!(csv, "{}", k / every).unwrap();
+        for (d, sd) in data.iter().zip(noise) {
+            write!(csv, ",{:.4}", d[k] + sd * rng.n()).unwrap();
+        }
+        csv.push('\n');
+    }
+    let map = columns::parse("v3_truth.ron", MAP).unwrap();
+    import_text(s.name, &format!("{}.csv", s.name), &csv, &map, DT_FIT).unwrap()
+}
