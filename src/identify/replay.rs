@@ -41,6 +41,40 @@ fn machine_power(m: Option<&Motor>, w: f64, t_req: f64, lo: f64, hi: f64) -> f64
     }
 }
 
+/// The machines' torques after the plant's regen blending: braking, they
+/// may take only the brakes' regenerative share of the request (as
+/// `Plant::blend_regen` does in closed loop).
+fn blend_regen(plant: &Plant, i: &crate::hcu::HcuInputs, o: &HcuOutputs) -> (f64, f64) {
+    let (mut t_p0, mut t_p2) = (o.p0_torque_req_nm, o.p2_torque_req_nm);
+    let req = i.wheel_torque_req_nm;
+    if !(req < 0.0 && i.ratio_total > 0.0) {
+        return (t_p0, t_p2);
+    }
+    let r = plant.body.wheel_radius_m;
+    let w_m = if plant.p2.is_some() {
+        i.p2_speed_radps
+    } else {
+        i.p0_speed_radps
+    };
+    let share = plant
+        .brakes
+        .regen_fraction(-req / (r * plant.body.m_eq_kg), i.v_mps, w_m);
+    let belt = plant.p0.as_ref().map(|u| u.belt_ratio).unwrap_or(0.0);
+    let k0 = if o.clutch_closed_req { belt * i.ratio_total } else { 0.0 };
+    let neg = t_p0.min(0.0) * k0 + t_p2.min(0.0) * i.ratio_total;
+    let allowed = share * req;
+    if neg < allowed {
+        let sc = if neg < 0.0 { allowed / neg } else { 0.0 };
+        if t_p0 < 0.0 {
+            t_p0 *= sc;
+        }
+        if t_p2 < 0.0 {
+            t_p2 *= sc;
+        }
+    }
+    (t_p0, t_p2)
+}
+
 /// Replay `log` through `vm` (reset first) into `out` (cleared first).
 pub fn replay(vm: &mut Vm, plant: &Plant, log: &LogRun, out: &mut Decisions) {
     vm.reset();
@@ -60,19 +94,26 @@ pub fn replay(vm: &mut Vm, plant: &Plant, log: &LogRun, out: &mut Decisions) {
         vm.step(&i, &mut o);
         let on = o.engine_on_req && i.key_on;
         requested_s = if on { requested_s + log.dt_s } else { 0.0 };
+        let (t_p0, t_p2) = blend_regen(plant, &i, &o);
         let p = machine_power(
             plant.p2.as_ref(),
             i.p2_speed_radps,
-            o.p2_torque_req_nm,
+            t_p2,
             i.p2_torque_min_nm,
             i.p2_torque_max_nm,
         ) + machine_power(
             plant.p0.as_ref().map(|u| &u.motor),
             i.p0_speed_radps,
-            o.p0_torque_req_nm,
+            t_p0,
             i.p0_torque_min_nm,
             i.p0_torque_max_nm,
         );
+        // What the battery lets through (the plant scales the machines to it).
+        let p = if plant.battery.is_some() {
+            p.clamp(-i.battery_power_chg_max_w, i.battery_power_dis_max_w)
+        } else {
+            p
+        };
         out.engine_on.push(on);
         out.machine_power_w.push(p);
         out.mode.push(o.mode);

@@ -41,7 +41,11 @@ const NM_ITERS: u64 = 400;
 #[serde(rename_all = "snake_case")]
 pub enum Role {
     Decision,
+    /// Moves the machines' power smoothly (fitted by least squares).
     Split,
+    /// Moves the machines' power stepwise: a threshold on the split, e.g.
+    /// a regen cut-off speed (scanned like a decision value).
+    SplitThreshold,
     /// Moves nothing in these runs: keeps its prior.
     Unidentified,
 }
@@ -204,9 +208,14 @@ pub struct Found {
     pub evaluations: usize,
 }
 
-/// Probe each value by ±10 % of its range and at its ends: what does it move?
+/// Probe each value by ±10 % of its range and at its ends: what does it
+/// move? A value that moves only the power is tried at half the step too:
+/// where each step's change halves with it, the value acts smoothly (a
+/// torque); where the steps change fully or not at all, it is a threshold.
 fn probe(pb: &Problem, x0: &[f64]) -> Vec<Role> {
-    let base = pb.decisions(x0);
+    let Some((on0, p0)) = pb.decisions(x0) else {
+        return vec![Role::Unidentified; x0.len()];
+    };
     (0..x0.len())
         .map(|i| {
             let (lo, hi) = pb.span_of(&pb.free[i]);
@@ -218,20 +227,44 @@ fn probe(pb: &Problem, x0: &[f64]) -> Vec<Role> {
                 if x[i] == x0[i] {
                     continue;
                 }
-                let (Some((on0, p0)), Some((on, p))) = (&base, pb.decisions(&x)) else {
-                    continue;
-                };
-                if on != *on0 {
-                    role = Role::Decision;
-                    break;
+                let Some((on, p)) = pb.decisions(&x) else { continue };
+                if on != on0 {
+                    return Role::Decision;
                 }
-                if p.iter().zip(p0).any(|(a, b)| (a - b).abs() > 1e-6) {
+                if p.iter().zip(&p0).any(|(a, b)| (a - b).abs() > 1e-6) {
                     role = Role::Split;
                 }
+            }
+            if role == Role::Split && stepwise(pb, x0, &p0, i, d, lo, hi) {
+                role = Role::SplitThreshold;
             }
             role
         })
         .collect()
+}
+
+/// Whether value `i` changes the power stepwise (see [`probe`]).
+fn stepwise(pb: &Problem, x0: &[f64], p0: &[f64], i: usize, d: f64, lo: f64, hi: f64) -> bool {
+    let s = if x0[i] + d <= hi { 1.0 } else { -1.0 };
+    let at = |h: f64| {
+        let mut x = x0.to_vec();
+        x[i] = (x0[i] + s * h).clamp(lo, hi);
+        pb.decisions(&x).map(|(_, p)| p)
+    };
+    let (Some(full), Some(half)) = (at(d), at(0.5 * d)) else {
+        return false;
+    };
+    let (mut moved, mut halved) = (0usize, 0usize);
+    for k in 0..p0.len() {
+        let df = full[k] - p0[k];
+        if df.abs() <= 1.0 {
+            continue;
+        }
+        moved += 1;
+        let dh = half[k] - p0[k];
+        halved += ((dh - 0.5 * df).abs() < 0.25 * df.abs()) as usize;
+    }
+    moved > 0 && 2 * halved < moved
 }
 
 /// One coordinate scan of value `i` over `[lo, hi]` with `n` points.
@@ -280,8 +313,8 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> Vec<f64
     for it in 0..=LM_ITERS {
         let Some(t) = pb.run_all(x) else { return se };
         let scale = t.finish().machine_power_rms_w.unwrap_or(1.0).max(1.0);
-        // Keep the steps of traction with the engine on in both (where a split
-        // value acts), away from the log's starts and stops.
+        // Keep the steps where both engine states agree (the split is then
+        // comparable), away from the log's starts and stops.
         let keep: Vec<bool> = {
             let bufs = pb.bufs.borrow();
             pb.runs
@@ -291,9 +324,7 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> Vec<f64
                 .flat_map(|(l, b)| {
                     let near = near_transitions(&l.engine_on, l.dt_s);
                     (0..l.n())
-                        .map(move |k| {
-                            l.engine_on[k] && b.engine_on[k] && !near[k] && l.inputs[k].wheel_torque_req_nm > 0.0
-                        })
+                        .map(move |k| l.engine_on[k] == b.engine_on[k] && !near[k])
                         .collect::<Vec<_>>()
                 })
                 .collect()
@@ -323,9 +354,18 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> Vec<f64
         // Standard errors at this point: residual variance times the
         // diagonal of (JᵀJ)⁻¹, with the samples of one averaging window
         // counted as one (they are not independent).
-        let dof = (r.len() as f64 - m as f64).max(1.0);
+        // The residual variance over the steps some split value acts on
+        // (the others say nothing of them).
+        let (mut ss, mut active) = (0.0, 0usize);
+        for k in 0..r.len() {
+            if (0..m).any(|c| jac[(k, c)] != 0.0) {
+                ss += r[k] * r[k];
+                active += 1;
+            }
+        }
+        let dof = (active as f64 - m as f64).max(1.0);
         let window = (super::metrics::POWER_WINDOW_S / pb.dt_s).max(1.0);
-        let s2 = r.norm_squared() / dof * window;
+        let s2 = ss / dof * window;
         let mut reg = jtj.clone();
         for d in 0..m {
             reg[(d, d)] += 1e-12;
@@ -471,7 +511,9 @@ pub fn search(pb: &Problem) -> Found {
     let mut best = prior;
     let mut roles = probe(pb, &x);
     let mut std_error = vec![f64::INFINITY; x.len()];
-    let decision: Vec<usize> = (0..x.len()).filter(|&i| roles[i] == Role::Decision).collect();
+    let decision: Vec<usize> = (0..x.len())
+        .filter(|&i| matches!(roles[i], Role::Decision | Role::SplitThreshold))
+        .collect();
     coordinate_scans(pb, &mut x, &mut best, &decision);
     fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
     refine(pb, &mut x, &mut best, &decision);

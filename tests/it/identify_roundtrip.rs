@@ -108,3 +108,230 @@ fn v3_round_trip() {
         );
     }
 }
+
+/// Identify `marked` against `truth` on bundled vehicle `stem`; print and
+/// return the report and the identified text.
+fn round_trip(stem: &str, marked: &str, truth: &str, fit: &[Spec], hold: &[Spec]) -> identify::Identified {
+    let fit: Vec<Run> = fit
+        .iter()
+        .enumerate()
+        .map(|(i, s)| measured_for(stem, truth, s, 31 + i as u64))
+        .collect();
+    let hold: Vec<Run> = hold
+        .iter()
+        .enumerate()
+        .map(|(i, s)| measured_for(stem, truth, s, 131 + i as u64))
+        .collect();
+    let st = setup_for(stem, marked, DT_FIT, 50.0);
+    let found = identify::identify(&Input {
+        setup: &st,
+        fit: &fit,
+        holdout: &hold,
+        held_windows: &[],
+    })
+    .unwrap_or_else(|e| panic!("{e:?}"));
+    let r = &found.report;
+    for v in r.values.iter().filter(|v| v.role != Role::Unidentified) {
+        eprintln!(
+            "{stem}: {:<28} {:>8.3} -> {:>8.3} {:?}",
+            v.name, v.prior, v.fitted, v.role
+        );
+    }
+    let (hp, hi) = (
+        r.holdout_prior.as_ref().unwrap(),
+        r.holdout_identified.as_ref().unwrap(),
+    );
+    eprintln!(
+        "{stem}: held out {:.4} -> {:.4}, starts {:?}, stops {:?}, evaluations {}",
+        hp.engine_on_agreement, hi.engine_on_agreement, hi.starts, hi.stops, r.evaluations
+    );
+    found
+}
+
+#[test]
+fn v2_round_trip() {
+    let stem = "v2_p0p2_phev";
+    let shipped = strategy_text(stem);
+    let marked = sub(
+        &shipped,
+        "table v_hyb(trq: Nm, soc: %) -> km/h {",
+        "table v_hyb(trq: Nm, soc: %) -> km/h fit in [10 km/h, 160 km/h] {",
+    );
+    let marked = sub(
+        &marked,
+        "table trq_load(p: %) -> Nm {",
+        "table trq_load(p: %) -> Nm fit in [20 Nm, 200 Nm] {",
+    );
+    let marked = sub(
+        &marked,
+        "param soc_aim      : %    = 10.75 %;",
+        "param soc_aim      : %    = 10.75 % fit in [5 %, 20 %];",
+    );
+    let truth = scale_table(&scale_table(&shipped, "v_hyb", 0.85), "trq_load", 1.2);
+    let truth = sub(
+        &truth,
+        "param soc_aim      : %    = 10.75 %;",
+        "param soc_aim      : %    = 12 %;",
+    );
+    let fit = [
+        Spec {
+            name: "wltc",
+            cycles: &["wltc3b"],
+            soc0_pct: 40.0,
+        },
+        Spec {
+            name: "nedc",
+            cycles: &["nedc"],
+            soc0_pct: 12.0,
+        },
+        Spec {
+            name: "artemis_urban",
+            cycles: &["artemis_urban"],
+            soc0_pct: 20.0,
+        },
+        Spec {
+            name: "artemis_motorway",
+            cycles: &["artemis_motorway"],
+            soc0_pct: 13.0,
+        },
+    ];
+    let hold = [
+        Spec {
+            name: "artemis_rural",
+            cycles: &["artemis_rural"],
+            soc0_pct: 25.0,
+        },
+        Spec {
+            name: "us06",
+            cycles: &["us06", "us06"],
+            soc0_pct: 12.0,
+        },
+    ];
+    let found = round_trip(stem, &marked, &truth, &fit, &hold);
+    let r = &found.report;
+    let hi = r.holdout_identified.as_ref().unwrap();
+    assert!(
+        hi.engine_on_agreement >= 0.98,
+        "held-out agreement {}",
+        hi.engine_on_agreement
+    );
+    assert!(hi.starts.median_abs_s.unwrap() <= 1.0 && hi.stops.median_abs_s.unwrap() <= 1.0);
+    let aim = value(r, "soc_aim");
+    assert!((aim / 12.0 - 1.0).abs() <= 0.05, "soc_aim {aim}");
+    for s in &hold {
+        let (a, b, p) = (
+            co2_for(stem, &found.text, s),
+            co2_for(stem, &truth, s),
+            co2_for(stem, &marked, s),
+        );
+        eprintln!(
+            "{stem} {}: CO2 {:+.2} % (prior {:+.2} %)",
+            s.name,
+            100.0 * (a / b - 1.0),
+            100.0 * (p / b - 1.0)
+        );
+        assert!(
+            (a / b - 1.0).abs() <= 0.01,
+            "{}: CO2 {a:.1} g against the truth's {b:.1} g",
+            s.name
+        );
+    }
+}
+
+/// V1 (P0 mild hybrid): the engine runs throughout these cycles, so the
+/// engine decisions say nothing; boost never triggers in them. What is
+/// asserted is what holds: the boost threshold is reported unidentified and
+/// the closed-loop CO2 stays within 1 % (docs/identify.md has the values).
+#[test]
+fn v1_round_trip() {
+    let stem = "v1_p0_mhev";
+    let shipped = strategy_text(stem);
+    let mark = |t: &str| {
+        let t = sub(
+            t,
+            "param v_regen_min    : km/h = 10 km/h;",
+            "param v_regen_min    : km/h = 10 km/h fit in [3 km/h, 30 km/h];",
+        );
+        let t = sub(
+            &t,
+            "param pedal_boost    : %    = 40 %;",
+            "param pedal_boost    : %    = 40 % fit in [10 %, 90 %];",
+        );
+        sub(
+            &t,
+            "param v_sail_min     : km/h = 50 km/h;",
+            "param v_sail_min     : km/h = 50 km/h fit in [20 km/h, 100 km/h];",
+        )
+    };
+    let marked = mark(&shipped);
+    let truth = sub(
+        &shipped,
+        "param v_regen_min    : km/h = 10 km/h;",
+        "param v_regen_min    : km/h = 15 km/h;",
+    );
+    let truth = sub(
+        &truth,
+        "param pedal_boost    : %    = 40 %;",
+        "param pedal_boost    : %    = 50 %;",
+    );
+    let truth = sub(
+        &truth,
+        "param v_sail_min     : km/h = 50 km/h;",
+        "param v_sail_min     : km/h = 60 km/h;",
+    );
+    let fit = [
+        Spec {
+            name: "wltc",
+            cycles: &["wltc3b"],
+            soc0_pct: 50.0,
+        },
+        Spec {
+            name: "nedc",
+            cycles: &["nedc"],
+            soc0_pct: 40.0,
+        },
+        Spec {
+            name: "artemis_urban",
+            cycles: &["artemis_urban"],
+            soc0_pct: 45.0,
+        },
+        Spec {
+            name: "artemis_motorway",
+            cycles: &["artemis_motorway"],
+            soc0_pct: 30.0,
+        },
+    ];
+    let hold = [
+        Spec {
+            name: "artemis_rural",
+            cycles: &["artemis_rural"],
+            soc0_pct: 45.0,
+        },
+        Spec {
+            name: "us06",
+            cycles: &["us06", "us06"],
+            soc0_pct: 40.0,
+        },
+    ];
+    let found = round_trip(stem, &marked, &truth, &fit, &hold);
+    let boost = found.report.values.iter().find(|v| v.name == "pedal_boost").unwrap();
+    assert_eq!((boost.role, boost.fitted), (Role::Unidentified, boost.prior));
+    for s in &hold {
+        let (a, b, p) = (
+            co2_for(stem, &found.text, s),
+            co2_for(stem, &truth, s),
+            co2_for(stem, &marked, s),
+        );
+        eprintln!(
+            "{stem} {}: CO2 {:+.2} % (prior {:+.2} %)",
+            s.name,
+            100.0 * (a / b - 1.0),
+            100.0 * (p / b - 1.0)
+        );
+        assert!(
+            (a / b - 1.0).abs() <= 0.01,
+            "{}: CO2 {a:.1} g against the truth's {b:.1} g",
+            s.name
+        );
+    }
+}

@@ -34,18 +34,50 @@ pub fn root() -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-pub fn v3_text() -> String {
-    std::fs::read_to_string(root().join("strategies/v3_p2_phev.ems")).unwrap()
+pub const V3: &str = "v3_p2_phev";
+
+/// The shipped strategy of a bundled vehicle.
+pub fn strategy_text(stem: &str) -> String {
+    std::fs::read_to_string(root().join(format!("strategies/{stem}.ems"))).unwrap()
 }
 
-pub fn vehicle() -> Vehicle {
-    let text = std::fs::read_to_string(root().join("vehicles/v3_p2_phev.ron")).unwrap();
-    Vehicle::parse(SourceFile::new("vehicles/v3_p2_phev.ron", text)).unwrap()
+pub fn v3_text() -> String {
+    strategy_text(V3)
+}
+
+pub fn vehicle_of(stem: &str) -> Vehicle {
+    let name = format!("vehicles/{stem}.ron");
+    let text = std::fs::read_to_string(root().join(&name)).unwrap();
+    Vehicle::parse(SourceFile::new(name, text)).unwrap()
 }
 
 pub fn sub(text: &str, from: &str, to: &str) -> String {
-    assert!(text.contains(from), "V3 strategy no longer has `{from}`");
+    assert!(text.contains(from), "the strategy no longer has `{from}`");
     text.replacen(from, to, 1)
+}
+
+/// Every number of the `data = …;` row of table `name` multiplied by `k`.
+pub fn scale_table(text: &str, name: &str, k: f64) -> String {
+    let t0 = text
+        .find(&format!("table {name}("))
+        .unwrap_or_else(|| panic!("no table {name}"));
+    let d0 = t0 + text[t0..].find("data").unwrap();
+    let d1 = d0 + text[d0..].find(';').unwrap();
+    let mut scaled = String::new();
+    let mut num = String::new();
+    for c in text[d0..d1].chars().chain(std::iter::once(' ')) {
+        if c.is_ascii_digit() || c == '.' {
+            num.push(c);
+        } else {
+            if !num.is_empty() {
+                write!(scaled, "{}", num.parse::<f64>().unwrap() * k).unwrap();
+                num.clear();
+            }
+            scaled.push(c);
+        }
+    }
+    scaled.pop();
+    format!("{}{}{}", &text[..d0], scaled, &text[d1..])
 }
 
 /// V3 as shipped, with the five values the truth moves marked free.
@@ -102,25 +134,7 @@ pub fn truth() -> String {
         "data = [75, 62, 48, 32, 22];",
         &format!("data = [{}];", v.join(", ")),
     );
-    // Scale every LPS cell: the data rows are the lines of `[..]` after `trq_lps`.
-    let (head, tail) = t.split_at(t.find("table trq_lps").unwrap());
-    let end = tail.find("}").unwrap();
-    let (table, rest) = tail.split_at(end);
-    let (pre, data) = table.split_at(table.find("data").unwrap());
-    let mut scaled = String::new();
-    let mut num = String::new();
-    for c in data.chars() {
-        if c.is_ascii_digit() || c == '.' {
-            num.push(c);
-        } else {
-            if !num.is_empty() {
-                write!(scaled, "{}", num.parse::<f64>().unwrap() * LPS_SCALE).unwrap();
-                num.clear();
-            }
-            scaled.push(c);
-        }
-    }
-    format!("{head}{pre}{scaled}{rest}")
+    scale_table(&t, "trq_lps", LPS_SCALE)
 }
 
 pub struct Spec {
@@ -179,6 +193,10 @@ pub fn cycle_of(s: &Spec) -> emsc::cycle::Cycle {
 }
 
 pub fn setup(strategy: &str, dt: f64, soc0_pct: f64) -> Setup {
+    setup_for(V3, strategy, dt, soc0_pct)
+}
+
+pub fn setup_for(stem: &str, strategy: &str, dt: f64, soc0_pct: f64) -> Setup {
     let opts = SetupOptions {
         dt_s: dt,
         plant: PlantOptions {
@@ -187,12 +205,21 @@ pub fn setup(strategy: &str, dt: f64, soc0_pct: f64) -> Setup {
         },
         ..Default::default()
     };
-    load(vehicle(), SourceFile::new("v3_p2_phev.ems", strategy), &opts).unwrap_or_else(|e| panic!("{e:?}"))
+    load(
+        vehicle_of(stem),
+        SourceFile::new(format!("{stem}.ems"), strategy),
+        &opts,
+    )
+    .unwrap_or_else(|e| panic!("{e:?}"))
 }
 
 /// Closed-loop CO2 (g) of `strategy` on `s`.
 pub fn co2_g(strategy: &str, s: &Spec) -> f64 {
-    let st = setup(strategy, DT_TRUTH, s.soc0_pct);
+    co2_for(V3, strategy, s)
+}
+
+pub fn co2_for(stem: &str, strategy: &str, s: &Spec) -> f64 {
+    let st = setup_for(stem, strategy, DT_TRUTH, s.soc0_pct);
     let cyc = cycle_of(s).resample(DT_TRUTH).unwrap();
     let r = simulate(&st.plant, &cyc, &mut st.controller(), &SimOptions::default());
     let c = r.trace.by_name("co2_rate_gps").unwrap();
@@ -211,7 +238,11 @@ pub const MAP: &str = r#"(dataset: "v3_truth", time: (column: "time_s", unit: "s
 /// The truth driven over `s`, logged at 1 Hz with noise (speed σ 0.2 km/h,
 /// current σ 1 A), imported through the column map.
 pub fn measured(truth: &str, s: &Spec, seed: u64) -> Run {
-    let st = setup(truth, DT_TRUTH, s.soc0_pct);
+    measured_for(V3, truth, s, seed)
+}
+
+pub fn measured_for(stem: &str, truth: &str, s: &Spec, seed: u64) -> Run {
+    let st = setup_for(stem, truth, DT_TRUTH, s.soc0_pct);
     let cyc = cycle_of(s).resample(DT_TRUTH).unwrap();
     let r = simulate(&st.plant, &cyc, &mut st.controller(), &SimOptions::default());
     let tr = &r.trace;
