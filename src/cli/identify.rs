@@ -35,6 +35,9 @@ pub struct IdentifyArgs {
     /// Write the identified strategy here.
     #[arg(long, value_name = "OUT.ems")]
     pub emit: Option<PathBuf>,
+    /// Write an HTML report (index.html with SVG plots) into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
     /// Only replay the strategy as it is and report the agreement.
     #[arg(long)]
     pub replay_only: bool,
@@ -211,6 +214,16 @@ fn run(a: IdentifyArgs) -> miette::Result<()> {
         holdout: &holdout,
         held_windows: &windows,
     })?;
+    if let Some(dir) = &a.report {
+        std::fs::create_dir_all(dir)
+            .and_then(|_| {
+                std::fs::write(
+                    dir.join("index.html"),
+                    identify::html::page(&found.report, &found.pictures),
+                )
+            })
+            .map_err(|e| miette::miette!("cannot write the report into `{}`: {e}", dir.display()))?;
+    }
     if let Some(p) = &a.emit {
         std::fs::write(p, &found.text).map_err(|e| miette::miette!("cannot write `{}`: {e}", p.display()))?;
     }

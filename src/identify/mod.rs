@@ -10,8 +10,10 @@ pub mod baseline;
 pub mod emit;
 pub mod error;
 pub mod free;
+pub mod html;
 pub mod log_inputs;
 pub mod metrics;
+pub mod pictures;
 pub mod replay;
 pub mod search;
 
@@ -86,6 +88,8 @@ pub struct Identified {
     /// The strategy text with the fitted values.
     pub text: String,
     pub report: Report,
+    /// What `html::page` draws.
+    pub pictures: pictures::Pictures,
 }
 
 /// What to identify on.
@@ -365,6 +369,18 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
         ));
     }
     let text = emit::rewrite(&setup.strategy.text, &setup.compiled.ast, &free, &found.x, &block);
+    let mut pics = pictures::Pictures::default();
+    if let Some(mut vm) = pb.vm_at(&found.x) {
+        for (logs, set) in [(&fit_logs, "fit"), (&hold_logs, "holdout")] {
+            for l in logs.iter() {
+                let mut d = Decisions::with_capacity(l.n());
+                replay(&mut vm, &setup.plant, l, &mut d);
+                pics.runs.push(pictures::samples(l, &d, set));
+            }
+        }
+    }
+    let identified: Vec<bool> = found.roles.iter().map(|r| *r != Role::Unidentified).collect();
+    (pics.tables, pics.params) = pictures::calibration(program, &free, &found.x, &identified);
     Ok(Identified {
         text,
         report: Report {
@@ -385,5 +401,6 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
             assumptions,
             evaluations: found.evaluations,
         },
+        pictures: pics,
     })
 }

@@ -38,6 +38,17 @@ fn v3_round_trip() {
     })
     .unwrap_or_else(|e| panic!("{e:?}"));
     let r = &found.report;
+    // `EMSC_REPORT_DIR=…` keeps the HTML report of this case for a look.
+    if let Some(dir) = std::env::var_os("EMSC_REPORT_DIR") {
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            std::path::Path::new(&dir).join("index.html"),
+            identify::html::page(r, &found.pictures),
+        )
+        .unwrap();
+    }
+    let page = identify::html::page(r, &found.pictures);
+    assert!(page.contains("<svg") && !page.contains("plot failed"));
     for v in &r.values {
         eprintln!("{:<28} {:>8.3} -> {:>8.3} {:?}", v.name, v.prior, v.fitted, v.role);
     }
