@@ -666,6 +666,46 @@ pub mod reference {
         peak_eff: 0.95,
     };
 
+    /// The 2014 Prius c's 1NZ-FXE (vehicles/prius_c.ron): 1.5 l Atkinson,
+    /// 54 kW at 4800 rpm, 111 N·m at 4000 rpm (Toyota's published figures);
+    /// best BSFC 225 g/kWh is typical of that engine generation (assumed).
+    pub const PRIUS_C_ENGINE: EngineRating = EngineRating {
+        fuel: FuelKind::Gasoline,
+        displacement_l: 1.497,
+        idle_rpm: 1000.0,
+        max_rpm: 4800.0,
+        rated_power_kw: 54.0,
+        rated_speed_rpm: 4800.0,
+        max_torque_nm: 111.0,
+        max_torque_from_rpm: 3600.0,
+        max_torque_to_rpm: 4400.0,
+        best_bsfc_g_per_kwh: 225.0,
+        turbo: false,
+    };
+    /// Its MG1 as a P0 machine (the power split's generator/starter): 15 kW,
+    /// 40 N·m at the machine (assumed: MG1's rating is not published).
+    pub const PRIUS_C_MG1: MotorRating = MotorRating {
+        peak_power_kw: 15.0,
+        peak_torque_nm: 40.0,
+        gen_peak_power_kw: 15.0,
+        gen_peak_torque_nm: 40.0,
+        max_rpm: 10000.0,
+        cont_share: 0.6,
+        peak_eff: 0.93,
+    };
+    /// Its MG2 (45 kW, 169 N·m behind its own reduction) as an equivalent P2
+    /// machine at the single-speed input of ratio 3.3: 45 kW, 400 N·m there,
+    /// so that the wheel torque is of the real one's order (assumed).
+    pub const PRIUS_C_MG2: MotorRating = MotorRating {
+        peak_power_kw: 45.0,
+        peak_torque_nm: 400.0,
+        gen_peak_power_kw: 45.0,
+        gen_peak_torque_nm: 400.0,
+        max_rpm: 6000.0,
+        cont_share: 0.55,
+        peak_eff: 0.95,
+    };
+
     /// Generated blocks of a reference vehicle file by stem (`v1_p0_mhev`, ...).
     pub fn blocks(stem: &str) -> Option<Blocks> {
         let mut b = Blocks::new();
@@ -702,6 +742,18 @@ pub mod reference {
                 b.extend(motor_blocks("p0", &CO2MPAS_P0));
                 b.extend(motor_blocks("p2", &CO2MPAS_P2));
                 b.extend(battery_blocks(2.0e-3));
+            }
+            // No cold map: the replay reads the logged coolant, nothing burns fuel.
+            "prius_c" => {
+                b.extend(
+                    engine_blocks(&PRIUS_C_ENGINE)
+                        .into_iter()
+                        .filter(|(n, _)| n != "engine_fuel_map_cold"),
+                );
+                b.extend(motor_blocks("p0", &PRIUS_C_MG1));
+                b.extend(motor_blocks("p2", &PRIUS_C_MG2));
+                // 40 units of 3 NiMH cells, ≈ 0.3 Ω for the pack.
+                b.extend(battery_blocks(7.5e-3));
             }
             // No cold map: the warm-up is not modelled, it is what `emsc gap`
             // finds on the cold FTP (tests/it/gap_cold_start.rs).

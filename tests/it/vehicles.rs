@@ -3,7 +3,7 @@
 
 use emsc::vehicle::generate::{reference, splice};
 
-const VEHICLES: [&str; 7] = [
+const VEHICLES: [&str; 8] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
@@ -11,6 +11,7 @@ const VEHICLES: [&str; 7] = [
     "conv_gasoline",
     "anl_camry",
     "co2mpas_hev",
+    "prius_c",
 ];
 
 fn path(stem: &str) -> std::path::PathBuf {
