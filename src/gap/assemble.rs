@@ -32,6 +32,8 @@ pub(super) struct Findings {
     /// Holdout runs' states after the linear subtraction of the chosen effects.
     pub st_h: Vec<RunState>,
     pub where_before: Vec<Share>,
+    /// Where the replayed strategy's engine decisions differ from the car's.
+    pub decisions: Option<super::decisions::Decisions>,
     pub where_after: Vec<Share>,
 }
 
@@ -48,6 +50,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         st_h,
         where_before,
         where_after,
+        decisions,
         ..
     } = f;
     let kept_uncalibrated = base.kept_uncalibrated;
@@ -161,6 +164,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
             kept_uncalibrated,
         },
         r#where: where_before,
+        decisions,
         where_after,
         effects: eff_rep,
         selected: chosen_names,

@@ -11,6 +11,7 @@
 mod assemble;
 mod base_fit;
 pub mod columns;
+pub mod decisions;
 pub mod effects;
 mod energy;
 pub mod error;
@@ -163,8 +164,18 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, GapError> {
     let w = weights(&inp.target, &sims_t);
     let (mut st_t, sig_t) = states_and_signatures(&inp.target, &sims_t, &cat, &w)?;
     let (mut st_h, sig_h) = states_and_signatures(&inp.holdout, &sims_h, &cat, &w)?;
-    // 3. Where (before).
+    // 3. Where (before), with the engine decisions where the split is the strategy's.
     let where_before = localise(&inp.target, &sims_t);
+    let idle = inp
+        .spec
+        .engine
+        .as_ref()
+        .map(|e| e.idle_speed_rpm * std::f64::consts::PI / 30.0);
+    let decisions = if cfg.measured_split {
+        None
+    } else {
+        decisions::compare(&inp.target, &sims_t, idle)
+    };
     // 4. Why: greedy selection on the target runs, refined with closed-loop re-runs.
     let allowed: Vec<bool> = cat.iter().map(|e| cfg.effects.contains(&e.id())).collect();
     let mut sel = select(&mut st_t, &sig_t, &cat, &allowed, &cfg.select);
@@ -198,6 +209,7 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, GapError> {
         st_h,
         where_before,
         where_after,
+        decisions,
     };
     Ok(assemble::report(inp, cfg, &cat, found))
 }

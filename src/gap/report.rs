@@ -157,6 +157,10 @@ pub struct Report {
     pub known_input: bool,
     pub base_fit: BaseFit,
     pub r#where: Vec<Share>,
+    /// The decision channel: where the replayed strategy's engine on/off
+    /// differs from the car's (`None` without logged engine speed, or with
+    /// `--measured-split`, where the car's is imposed).
+    pub decisions: Option<super::decisions::Decisions>,
     pub where_after: Vec<Share>,
     pub effects: Vec<EffectReport>,
     pub selected: Vec<String>,
@@ -273,6 +277,46 @@ impl Report {
                 })
                 .collect();
             let _ = writeln!(s, "  {:<20} {}", d, parts.join("; "));
+        }
+        if let Some(d) = &self.decisions {
+            let _ = writeln!(
+                s,
+                "\nwhere the engine decisions differ (target runs): engine on {:.0} % of the time in the car, {:.0} % in the model; they disagree {:.0} % of the time; starts {} car / {} model (median offset {})",
+                pct(d.car_on_share),
+                pct(d.model_on_share),
+                pct(d.disagreement),
+                d.car_starts,
+                d.model_starts,
+                d.start_offset_median_s.map(|x| format!("{x:.1} s")).unwrap_or_else(|| "n/a".into())
+            );
+            let mut dims: Vec<&str> = d.shares.iter().map(|w| w.dimension.as_str()).collect();
+            dims.dedup();
+            for dim in dims {
+                let mut v: Vec<_> = d.shares.iter().filter(|w| w.dimension == dim).collect();
+                v.sort_by(|a, b| b.share_of_disagreement.total_cmp(&a.share_of_disagreement));
+                let parts: Vec<String> = v
+                    .iter()
+                    .take(4)
+                    .filter(|w| w.share_of_disagreement > 0.0)
+                    .map(|w| {
+                        format!(
+                            "{} {:.0} % of it ({} {:.0} s, disagree {:.0} % of the bin)",
+                            w.bin,
+                            pct(w.share_of_disagreement),
+                            if w.car_minus_model_on_s >= 0.0 {
+                                "car on more"
+                            } else {
+                                "model on more"
+                            },
+                            w.car_minus_model_on_s.abs(),
+                            pct(w.disagreement_rate)
+                        )
+                    })
+                    .collect();
+                if !parts.is_empty() {
+                    let _ = writeln!(s, "  {:<20} {}", dim, parts.join("; "));
+                }
+            }
         }
         let _ = writeln!(
             s,

@@ -22,7 +22,7 @@ pub struct Share {
 }
 
 /// The bin of step `k` in every dimension.
-fn bins(run: &Run, sim: &Sim, k: usize) -> Vec<(&'static str, String)> {
+pub(super) fn bins(run: &Run, sim: &Sim, k: usize) -> Vec<(&'static str, String)> {
     let dt = run.dt_s;
     let t = k as f64 * dt;
     let frac = (10.0 * k as f64 / run.n.max(1) as f64).floor().min(9.0) as usize;

@@ -118,6 +118,8 @@ fn co2mpas_hybrid_cold_wltc() {
     };
     let r = diagnose(&input, &cfg).unwrap();
     assert_base_fit_physical(&r);
+    // The measured split imposes the car's engine state: no decision channel.
+    assert!(r.decisions.is_none());
     println!("{}", r.to_text());
     let bin = |b: &str| {
         r.r#where

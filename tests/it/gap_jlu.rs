@@ -21,6 +21,8 @@ fn jlu_road_gap_is_found_and_shrinks_on_held_out_trips() {
     };
     let r = diagnose(&input, &Config::default()).unwrap();
     assert_base_fit_physical(&r);
+    // A BEV has no engine decisions to compare.
+    assert!(r.decisions.is_none());
     let secs = t0.elapsed().as_secs_f64();
     println!("{}", r.to_text());
     println!(

@@ -18,10 +18,14 @@ const HIGH: (f64, f64) = (1022.0, 1477.0);
 const EXTRA_HIGH: (f64, f64) = (1477.0, 1800.0);
 
 fn setup_with(strategy: &str) -> Setup {
+    setup_with_dt(strategy, DT)
+}
+
+fn setup_with_dt(strategy: &str, dt: f64) -> Setup {
     let v = std::fs::read_to_string(root().join("vehicles/co2mpas_hev.ron")).unwrap();
     let vehicle = Vehicle::parse(SourceFile::new("vehicles/co2mpas_hev.ron", v)).unwrap();
     let opts = SetupOptions {
-        dt_s: DT,
+        dt_s: dt,
         ..Default::default()
     };
     load(vehicle, SourceFile::new("strategies/co2mpas_hev.ems", strategy), &opts).unwrap_or_else(|e| panic!("{e:?}"))
@@ -194,4 +198,59 @@ fn prius_c_halves_both_ways() {
             "held out {windows:?}: prior {p}, identified {i}, tree {tree}"
         );
     }
+}
+
+/// `emsc gap` without the measured split: its decision channel says where
+/// the strategy file runs the engine when the car does not, and the
+/// disagreement shrinks once the strategy is identified on the same run.
+#[test]
+fn gap_decision_channel_on_co2mpas() {
+    use crate::gap_support::co2mpas_run;
+    use emsc::gap::{diagnose, Config, Input as GapInput};
+    use emsc::hcu::Controller;
+    let st = setup_with(&strategy());
+    let found = identify::identify(&Input {
+        setup: &st,
+        fit: &[run()],
+        holdout: &[],
+        held_windows: &[],
+    })
+    .unwrap();
+    let spec = st.vehicle.spec.clone();
+    let target = co2mpas_run();
+    let warm = target.window(1022.0, f64::INFINITY).unwrap();
+    let disagreement = |text: &str| {
+        let s = setup_with_dt(text, crate::gap_support::CO2MPAS_DT);
+        let chunk = s.compiled.chunk.clone();
+        let make = move || -> Box<dyn Controller> { Box::new(emsc::vm::Vm::new(chunk.clone()).unwrap()) };
+        let input = GapInput {
+            spec: &spec,
+            make: &make,
+            base: vec![warm.clone()],
+            target: vec![target.clone()],
+            holdout: vec![],
+        };
+        let r = diagnose(&input, &Config::default()).unwrap();
+        let d = r
+            .decisions
+            .expect("a hybrid with logged engine speed has a decision channel");
+        // The bins of every dimension share out all the disagreeing time.
+        let mut dims: Vec<&str> = d.shares.iter().map(|s| s.dimension.as_str()).collect();
+        dims.sort();
+        dims.dedup();
+        for dim in dims {
+            let sum: f64 = d
+                .shares
+                .iter()
+                .filter(|s| s.dimension == dim)
+                .map(|s| s.share_of_disagreement)
+                .sum();
+            assert!((sum - 1.0).abs() < 1e-9, "{dim}: {sum}");
+        }
+        d.disagreement
+    };
+    let (shipped, identified) = (disagreement(&strategy()), disagreement(&found.text));
+    eprintln!("gap decision channel, disagreement: shipped {shipped:.3}, identified {identified:.3}");
+    assert!(shipped > 0.05, "{shipped}");
+    assert!(identified < shipped, "{identified} against {shipped}");
 }
