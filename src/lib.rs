@@ -14,6 +14,7 @@ pub mod hcu;
 pub mod identify;
 pub mod lint;
 pub mod lower;
+pub mod measured;
 pub mod physics;
 pub mod sema;
 pub mod setup;

@@ -11,8 +11,7 @@ use super::columns::Channel;
 use super::effects::Scope;
 use nalgebra::{DMatrix, DVector};
 
-/// Length of the alternate blocks for per-run parameters, s.
-pub const BLOCK_S: f64 = 60.0;
+pub use crate::measured::import::BLOCK_S;
 
 /// A signature aligned with a run's fitted channels: `[channel][param][step]`
 /// (an empty column is zero).

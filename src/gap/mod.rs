@@ -8,9 +8,12 @@
 //! The library does no file I/O except [`import::import`] (reading the
 //! measured files the CLI names).
 
+// The log import lives one layer down (`crate::measured`), shared with
+// `identify`; these paths keep working.
+pub use crate::measured::{columns, import};
+
 mod assemble;
 mod base_fit;
-pub mod columns;
 pub mod decisions;
 pub mod effects;
 mod energy;
@@ -18,7 +21,6 @@ pub mod error;
 pub mod fit;
 mod holdout;
 pub mod html;
-pub mod import;
 mod refine;
 pub mod replay;
 pub mod report;

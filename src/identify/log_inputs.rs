@@ -8,9 +8,9 @@
 //! power from the battery power.
 
 use super::error::IdentifyError;
-use crate::gap::columns::Channel;
-use crate::gap::import::Run;
 use crate::hcu::{HcuInputs, INPUTS};
+use crate::measured::columns::Channel;
+use crate::measured::import::Run;
 use crate::physics::battery::BatteryState;
 use crate::physics::transmission::GearboxState;
 use crate::sim::Plant;

@@ -20,7 +20,7 @@ pub mod search;
 pub use error::IdentifyError;
 pub use metrics::Agreement;
 
-use crate::gap::import::Run;
+use crate::measured::import::Run;
 use crate::setup::Setup;
 use free::{Free, Target};
 use log_inputs::LogRun;

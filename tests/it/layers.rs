@@ -36,17 +36,21 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "compile", "vm", "sim", "vehicle", "cycle", "physics", "diag", "units", "hcu",
         ],
     ),
+    // Measured runs: column maps and the import of logs.
+    ("measured", &[]),
     (
         "gap",
-        &["setup", "sim", "vehicle", "cycle", "physics", "diag", "units", "hcu"],
+        &[
+            "identify", "measured", "setup", "sim", "vehicle", "cycle", "physics", "diag", "units", "hcu",
+        ],
     ),
     // Strategy identification: the compiled program (its free values and
     // spans) replayed on logs imported by `gap::import`.
     (
         "identify",
         &[
-            "gap", "setup", "compile", "vm", "sema", "syntax", "sim", "vehicle", "cycle", "physics", "diag", "units",
-            "hcu",
+            "measured", "setup", "compile", "vm", "sema", "syntax", "sim", "vehicle", "cycle", "physics", "diag",
+            "units", "hcu",
         ],
     ),
 ];

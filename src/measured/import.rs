@@ -3,6 +3,10 @@
 //! resampled to the model step, power channels aligned to the speed trace.
 
 use super::columns::{Channel, ChannelColumn, ColumnMap, PhaseTotals, Sign, UnitDef};
+
+/// Length of the cross-validation blocks of a run without phases, s:
+/// alternate blocks fit and judge.
+pub const BLOCK_S: f64 = 60.0;
 use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::Path;
@@ -37,7 +41,7 @@ impl Run {
     /// The cross-validation blocks as step ranges covering the run.
     pub fn block_ranges(&self) -> Vec<(usize, usize)> {
         if self.blocks.is_empty() {
-            let l = ((super::fit::BLOCK_S / self.dt_s).round() as usize).max(1);
+            let l = ((BLOCK_S / self.dt_s).round() as usize).max(1);
             (0..self.n).step_by(l).map(|a| (a, (a + l).min(self.n))).collect()
         } else {
             let mut out = Vec::with_capacity(self.blocks.len());
