@@ -25,6 +25,7 @@ fn bench(c: &mut Criterion) {
                 fit: &fit,
                 holdout: &[],
                 held_windows: &[],
+                held_steps: &[],
             })
             .unwrap()
         })

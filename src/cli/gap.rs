@@ -169,16 +169,22 @@ pub fn main(a: GapArgs) -> ExitCode {
     let make = move || -> Box<dyn Controller> {
         Box::new(emsc::vm::Vm::new(chunk.clone()).unwrap_or_else(|e| unreachable!("verified chunk: {e}")))
     };
+    let strategy_effect = a.effects == "all" || a.effects.split(',').any(|n| n.trim() == "strategy");
     let effects: Vec<emsc::gap::EffectId> = if a.effects == "all" {
         emsc::gap::effects::selectable()
     } else {
         let mut ids = Vec::new();
-        for n in a.effects.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        for n in a
+            .effects
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty() && *s != "strategy")
+        {
             match emsc::gap::EffectId::from_name(n) {
                 Some(id) => ids.push(id),
                 None => {
                     return fail(format!(
-                        "--effects: unknown effect `{n}`; the catalogue has: {}",
+                        "--effects: unknown effect `{n}`; the catalogue has: {}, strategy",
                         emsc::gap::effects::names().join(", ")
                     ))
                 }
@@ -204,6 +210,7 @@ pub fn main(a: GapArgs) -> ExitCode {
         effects,
         known_aux: a.known_input,
         measured_split: a.measured_split,
+        strategy_effect,
         ..Config::default()
     };
     let input = Input {
@@ -213,7 +220,7 @@ pub fn main(a: GapArgs) -> ExitCode {
         target,
         holdout,
     };
-    let report = match emsc::gap::diagnose(&input, &cfg) {
+    let report = match emsc::gap::diagnose_with(&input, &cfg, Some(&setup)) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("{:?}", miette::Report::new(e));

@@ -213,6 +213,7 @@ fn run(a: IdentifyArgs) -> miette::Result<()> {
         fit: &fit,
         holdout: &holdout,
         held_windows: &windows,
+        held_steps: &[],
     })?;
     if let Some(dir) = &a.report {
         std::fs::create_dir_all(dir)

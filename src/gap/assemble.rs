@@ -34,6 +34,8 @@ pub(super) struct Findings {
     pub where_before: Vec<Share>,
     /// Where the replayed strategy's engine decisions differ from the car's.
     pub decisions: Option<super::decisions::Decisions>,
+    /// The `strategy` effect, when the strategy marks values `fit`.
+    pub strategy: Option<super::strategy::StrategyEffect>,
     pub where_after: Vec<Share>,
 }
 
@@ -51,6 +53,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         where_before,
         where_after,
         decisions,
+        strategy,
         ..
     } = f;
     let kept_uncalibrated = base.kept_uncalibrated;
@@ -100,6 +103,24 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
                 )
             }
         )
+    };
+    // The strategy named first: the physical effects above were judged
+    // around the strategy as written, so they are said to be conditional.
+    let verdict = match &strategy {
+        Some(st) if st.named => format!(
+            "the strategy is named first (held-out gain {:.1} %, score {:.3} with {} identified values): its re-identified calibration takes the target held-out gap {:.1} % → {:.1} %{}; re-identify it (`emsc identify`) and diagnose again before reading the physical effects ({})",
+            st.gain * 100.0,
+            st.score,
+            st.identified_values,
+            st.gap_before.energy_rel_error_mean_abs * 100.0,
+            st.gap_after.energy_rel_error_mean_abs * 100.0,
+            match (st.disagreement_before, st.disagreement_after) {
+                (Some(a), Some(b)) => format!(", engine-on disagreement {:.0} % → {:.0} %", a * 100.0, b * 100.0),
+                _ => String::new(),
+            },
+            verdict
+        ),
+        _ => verdict,
     };
     let traces = inp
         .target
@@ -165,6 +186,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         },
         r#where: where_before,
         decisions,
+        strategy,
         where_after,
         effects: eff_rep,
         selected: chosen_names,

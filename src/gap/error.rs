@@ -6,6 +6,9 @@ pub enum GapError {
     #[error("effect `{name}` cannot be named (it is part of the base calibration, or unknown)")]
     #[diagnostic(code(emsc::gap::unknown_effect), help("the catalogue has: {catalogue}"))]
     UnknownEffect { name: String, catalogue: String },
+    #[error("the `strategy` effect could not be evaluated: {reason}")]
+    #[diagnostic(code(emsc::gap::strategy))]
+    Strategy { reason: String },
     #[error("no --target runs")]
     #[diagnostic(code(emsc::gap::no_target), help("name the measured runs to diagnose with --target"))]
     NoTarget,

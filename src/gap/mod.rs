@@ -28,6 +28,7 @@ pub mod residual;
 pub mod select;
 mod signatures;
 pub mod split;
+pub mod strategy;
 pub mod r#where;
 
 use assemble::Findings;
@@ -71,6 +72,8 @@ pub struct Config {
     pub base_iterations: usize,
     /// Gauss-Newton iterations refining the chosen effects (closed-loop re-runs).
     pub refine_iterations: usize,
+    /// Let the `strategy` effect compete (when the strategy marks values `fit`).
+    pub strategy_effect: bool,
 }
 
 impl Default for Config {
@@ -82,6 +85,7 @@ impl Default for Config {
             select: SelectOptions::default(),
             base_iterations: 3,
             refine_iterations: 4,
+            strategy_effect: true,
         }
     }
 }
@@ -152,6 +156,16 @@ fn check_input(inp: &Input<'_>, cfg: &Config) -> Result<(), GapError> {
 /// Run the whole diagnosis: base calibration, replay, where, why (selection
 /// and refinement), how much (closed-loop re-runs), report.
 pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, GapError> {
+    diagnose_with(inp, cfg, None)
+}
+
+/// [`diagnose`], with the strategy's setup: when its file marks values
+/// `fit`, the `strategy` effect (`strategy.rs`) competes with the physical ones.
+pub fn diagnose_with(
+    inp: &Input<'_>,
+    cfg: &Config,
+    strategy: Option<&crate::setup::Setup>,
+) -> Result<Report, GapError> {
     check_input(inp, cfg)?;
     let cat = effects::catalogue();
     // 1. Base calibration on the nominal runs.
@@ -197,6 +211,17 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, GapError> {
     let after_t = replay_cross_fitted(&fit, &inp.target, &fx_t, &th_t)?;
     let after_h = replay_cross_fitted(&fit, &inp.holdout, &fx_h, &th_h)?;
     let where_after = localise(&inp.target, &after_t);
+    // 5b. The strategy effect, judged on the blocks its identification held out.
+    let strategy = match (strategy, cfg.strategy_effect && !cfg.measured_split) {
+        (Some(s), true) => {
+            strategy::evaluate(inp, s, &fx_t, &sims_t, cfg.select.penalty_per_param, idle)?.map(|mut e| {
+                let best_physical = sel.chosen.first().map(|c| c.score).unwrap_or(f64::NEG_INFINITY);
+                e.named = e.score > cfg.select.margin && e.score > best_physical;
+                e
+            })
+        }
+        _ => None,
+    };
     // 6. Report.
     let found = Findings {
         base,
@@ -212,6 +237,7 @@ pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, GapError> {
         where_before,
         where_after,
         decisions,
+        strategy,
     };
     Ok(assemble::report(inp, cfg, &cat, found))
 }

@@ -161,6 +161,9 @@ pub struct Report {
     /// differs from the car's (`None` without logged engine speed, or with
     /// `--measured-split`, where the car's is imposed).
     pub decisions: Option<super::decisions::Decisions>,
+    /// The `strategy` effect (the strategy's free calibration re-identified
+    /// on the target runs' blocks), when the strategy marks values `fit`.
+    pub strategy: Option<super::strategy::StrategyEffect>,
     pub where_after: Vec<Share>,
     pub effects: Vec<EffectReport>,
     pub selected: Vec<String>,
@@ -322,6 +325,34 @@ impl Report {
             s,
             "\neffects (held-out: gain = share of residual removed, gap = mean |energy error| before → after;\n         t = consistency of the gain over runs, n/a with fewer than 3 runs: not tested):"
         );
+        if let Some(st) = &self.strategy {
+            let _ = writeln!(
+                s,
+                "  {} {:<22} gain {:>6.1} %  score {:.3} ({} values)  gap {:>5.1} → {:>5.1} %{}",
+                if st.named { "#1" } else { "  " },
+                "strategy",
+                st.gain * 100.0,
+                st.score,
+                st.identified_values,
+                st.gap_before.energy_rel_error_mean_abs * 100.0,
+                st.gap_after.energy_rel_error_mean_abs * 100.0,
+                match (st.disagreement_before, st.disagreement_after) {
+                    (Some(a), Some(b)) => format!("  engine-on disagreement {:.0} → {:.0} %", a * 100.0, b * 100.0),
+                    _ => String::new(),
+                }
+            );
+            for v in &st.values {
+                let _ = writeln!(
+                    s,
+                    "       {:<26} {} → {} (even blocks) / {} (odd blocks) {}",
+                    v.name,
+                    crate::identify::emit::short(v.prior),
+                    crate::identify::emit::short(v.fitted_even),
+                    crate::identify::emit::short(v.fitted_odd),
+                    v.unit
+                );
+            }
+        }
         let mut eff: Vec<&EffectReport> = self.effects.iter().collect();
         eff.sort_by(|a, b| {
             a.rank

@@ -36,6 +36,17 @@ pub enum IdentifyError {
     #[diagnostic(code(emsc::identify::short_run), help("use runs of at least 10 s"))]
     ShortRun { run: String, n: usize },
 
+    #[error("run `{run}` is on a {run_dt_s} s grid, the strategy is compiled for {strategy_dt_s} s")]
+    #[diagnostic(
+        code(emsc::identify::step),
+        help("import the runs at the strategy's step (the CLI does this with --dt)")
+    )]
+    StepMismatch {
+        run: String,
+        run_dt_s: f64,
+        strategy_dt_s: f64,
+    },
+
     #[error("the strategy does not compile with its prior values: {reason}")]
     #[diagnostic(code(emsc::identify::prior))]
     Prior { reason: String },

@@ -102,6 +102,9 @@ pub struct Input<'a> {
     /// through them (the strategy's state carries over) but the fit never
     /// counts their steps; they are judged like held-out runs.
     pub held_windows: &'a [(f64, f64)],
+    /// Steps of each fitting run held out the same way (empty: none), e.g.
+    /// the other parity of its cross-validation blocks (`emsc gap`).
+    pub held_steps: &'a [Vec<bool>],
 }
 
 /// The depth-4 tree's engine-on agreement on the same steps.
@@ -113,6 +116,14 @@ pub struct Baseline {
 }
 
 fn logs(setup: &Setup, runs: &[Run]) -> Result<Vec<LogRun>, IdentifyError> {
+    let dt = setup.compiled.chunk.dt_s;
+    if let Some(r) = runs.iter().find(|r| (r.dt_s - dt).abs() > 1e-9 * dt) {
+        return Err(IdentifyError::StepMismatch {
+            run: r.name.clone(),
+            run_dt_s: r.dt_s,
+            strategy_dt_s: dt,
+        });
+    }
     let read: Vec<usize> = setup.compiled.program.inputs.iter().map(|i| i.signal).collect();
     runs.iter()
         .map(|r| log_inputs::prepare(r, &setup.plant, &read))
@@ -213,9 +224,23 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
     let base = setup.vehicle.spec.calibration.clone();
     let dt_s = setup.compiled.chunk.dt_s;
     let windows = input.held_windows;
-    let masks: Vec<Option<Vec<bool>>> = fit_logs
+    // Per fitting run, the held-out steps: in a window, or marked.
+    let held: Vec<Option<Vec<bool>>> = fit_logs
         .iter()
-        .map(|l| (!windows.is_empty()).then(|| in_windows(l, windows).iter().map(|w| !w).collect()))
+        .enumerate()
+        .map(|(r, l)| {
+            let steps = input.held_steps.get(r);
+            (!windows.is_empty() || steps.is_some()).then(|| {
+                let w = in_windows(l, windows);
+                (0..l.n())
+                    .map(|k| w[k] || steps.is_some_and(|s| s.get(k).copied().unwrap_or(false)))
+                    .collect()
+            })
+        })
+        .collect();
+    let masks: Vec<Option<Vec<bool>>> = held
+        .iter()
+        .map(|h| h.as_ref().map(|h| h.iter().map(|x| !x).collect()))
         .collect();
     let pb = Problem::new(
         &setup.strategy,
@@ -249,8 +274,8 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
         })
         .collect();
     let (mut held_windows_prior, mut held_windows_identified) = (None, None);
-    if !windows.is_empty() {
-        let inside: Vec<Option<Vec<bool>>> = fit_logs.iter().map(|l| Some(in_windows(l, windows))).collect();
+    if held.iter().any(|h| h.is_some()) {
+        let inside: Vec<Option<Vec<bool>>> = held.iter().map(|h| Some(h.clone().unwrap_or_default())).collect();
         let (p, pe) = agreement_at(&pb, &prior_x, &inside)?;
         let (i, ie) = agreement_at(&pb, &found.x, &inside)?;
         runs.extend(

@@ -122,6 +122,37 @@ impl Run {
             coarse: self.coarse.clone(),
         })
     }
+    /// The run on a grid `k` times coarser: each channel the mean of `k`
+    /// consecutive steps (a total per block is kept), blocks and key-off
+    /// windows carried over. `k` ≤ 1 is the run itself.
+    pub fn decimated(&self, k: usize) -> Run {
+        if k <= 1 {
+            return self.clone();
+        }
+        let n = self.n / k;
+        Run {
+            name: self.name.clone(),
+            dt_s: self.dt_s * k as f64,
+            n,
+            channels: self
+                .channels
+                .iter()
+                .map(|(c, v)| {
+                    (
+                        *c,
+                        (0..n)
+                            .map(|i| v[i * k..(i + 1) * k].iter().sum::<f64>() / k as f64)
+                            .collect(),
+                    )
+                })
+                .collect(),
+            offset_s: self.offset_s,
+            key_off: self.key_off.clone(),
+            blocks: self.blocks.iter().map(|b| b / k).filter(|&b| b < n).collect(),
+            coarse: self.coarse.clone(),
+        }
+    }
+
     /// Mean of a channel (NaN when absent).
     pub fn mean(&self, c: Channel) -> f64 {
         self.get(c)

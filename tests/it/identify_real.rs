@@ -52,6 +52,7 @@ fn held_out(windows: &[(f64, f64)]) -> identify::Report {
         fit: &runs,
         holdout: &[],
         held_windows: windows,
+        held_steps: &[],
     })
     .unwrap_or_else(|e| panic!("{e:?}"));
     // The written strategy compiles for the vehicle.
@@ -93,6 +94,7 @@ fn nothing_free_is_refused_with_the_way_to_mark_one() {
         fit: &[run()],
         holdout: &[],
         held_windows: &[],
+        held_steps: &[],
     })
     .unwrap_err();
     assert!(matches!(err, IdentifyError::NothingFree { .. }), "{err:?}");
@@ -110,6 +112,7 @@ fn a_log_without_engine_speed_names_the_channel_and_its_use() {
         fit: &[r],
         holdout: &[],
         held_windows: &[],
+        held_steps: &[],
     })
     .unwrap_err();
     match &err {
@@ -184,6 +187,7 @@ fn prius_c_halves_both_ways() {
             fit: &runs,
             holdout: &[],
             held_windows: &windows,
+            held_steps: &[],
         })
         .unwrap_or_else(|e| panic!("{e:?}"));
         let r = &found.report;
@@ -206,7 +210,7 @@ fn prius_c_halves_both_ways() {
 #[test]
 fn gap_decision_channel_on_co2mpas() {
     use crate::gap_support::co2mpas_run;
-    use emsc::gap::{diagnose, Config, Input as GapInput};
+    use emsc::gap::{diagnose, diagnose_with, Config, Input as GapInput};
     use emsc::hcu::Controller;
     let st = setup_with(&strategy());
     let found = identify::identify(&Input {
@@ -214,12 +218,13 @@ fn gap_decision_channel_on_co2mpas() {
         fit: &[run()],
         holdout: &[],
         held_windows: &[],
+        held_steps: &[],
     })
     .unwrap();
     let spec = st.vehicle.spec.clone();
     let target = co2mpas_run();
     let warm = target.window(1022.0, f64::INFINITY).unwrap();
-    let disagreement = |text: &str| {
+    let disagreement = |text: &str, with_strategy: bool| {
         let s = setup_with_dt(text, crate::gap_support::CO2MPAS_DT);
         let chunk = s.compiled.chunk.clone();
         let make = move || -> Box<dyn Controller> { Box::new(emsc::vm::Vm::new(chunk.clone()).unwrap()) };
@@ -230,7 +235,36 @@ fn gap_decision_channel_on_co2mpas() {
             target: vec![target.clone()],
             holdout: vec![],
         };
-        let r = diagnose(&input, &Config::default()).unwrap();
+        let r = if with_strategy {
+            diagnose_with(&input, &Config::default(), Some(&s)).unwrap()
+        } else {
+            diagnose(&input, &Config::default()).unwrap()
+        };
+        if with_strategy {
+            // The strategy effect: identified on the even phases for the odd
+            // ones and back; it brings the replayed decisions closer to the
+            // car's, and is named only if it wins on the held-out blocks.
+            let st = r.strategy.as_ref().expect("the CO2MPAS strategy marks values fit");
+            eprintln!(
+                "strategy effect: gain {:.3}, score {:.3}, gap {:.3} -> {:.3}, disagreement {:?} -> {:?}, named {}",
+                st.gain,
+                st.score,
+                st.gap_before.energy_rel_error_mean_abs,
+                st.gap_after.energy_rel_error_mean_abs,
+                st.disagreement_before,
+                st.disagreement_after,
+                st.named
+            );
+            assert!(st.disagreement_after.unwrap() < st.disagreement_before.unwrap());
+            let best_physical = r
+                .effects
+                .iter()
+                .filter(|e| e.rank == Some(1))
+                .map(|e| e.cv_score)
+                .fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(st.named, st.score > 0.03 && st.score > best_physical);
+            assert!(!st.values.is_empty());
+        }
         let d = r
             .decisions
             .expect("a hybrid with logged engine speed has a decision channel");
@@ -249,8 +283,33 @@ fn gap_decision_channel_on_co2mpas() {
         }
         d.disagreement
     };
-    let (shipped, identified) = (disagreement(&strategy()), disagreement(&found.text));
+    let (shipped, identified) = (disagreement(&strategy(), true), disagreement(&found.text, false));
     eprintln!("gap decision channel, disagreement: shipped {shipped:.3}, identified {identified:.3}");
     assert!(shipped > 0.05, "{shipped}");
     assert!(identified < shipped, "{identified} against {shipped}");
+}
+
+/// The BEV cases' strategies mark nothing free: the `strategy` effect is
+/// not evaluated there, so it cannot be selected and every BEV result holds.
+#[test]
+fn bev_strategies_offer_no_strategy_effect() {
+    for stem in ["jlu_bev", "tum_bmw_i3"] {
+        let read = |p: &str| std::fs::read_to_string(root().join(p)).unwrap();
+        let v = format!("vehicles/{stem}.ron");
+        let vehicle = Vehicle::parse(SourceFile::new(v.clone(), read(&v))).unwrap();
+        let sp = format!("strategies/{stem}.ems");
+        let st = load(
+            vehicle,
+            SourceFile::new(sp.clone(), read(&sp)),
+            &SetupOptions {
+                dt_s: DT,
+                ..Default::default()
+            },
+        )
+        .unwrap_or_else(|e| panic!("{e:?}"));
+        assert!(
+            matches!(identify::free_values(&st), Err(IdentifyError::NothingFree { .. })),
+            "{stem}"
+        );
+    }
 }

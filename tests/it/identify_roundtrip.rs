@@ -35,6 +35,7 @@ fn v3_round_trip() {
         fit: &fit,
         holdout: &hold,
         held_windows: &[],
+        held_steps: &[],
     })
     .unwrap_or_else(|e| panic!("{e:?}"));
     let r = &found.report;
@@ -139,6 +140,7 @@ fn round_trip(stem: &str, marked: &str, truth: &str, fit: &[Spec], hold: &[Spec]
         fit: &fit,
         holdout: &hold,
         held_windows: &[],
+        held_steps: &[],
     })
     .unwrap_or_else(|e| panic!("{e:?}"));
     let r = &found.report;

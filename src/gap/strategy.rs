@@ -1,0 +1,172 @@
+//! The `strategy` effect: the strategy's free calibration (the values its
+//! file marks `fit`) re-identified on the target runs (`emsc identify`),
+//! judged like the physical effects on blocks it never saw. It is fitted
+//! twice, on the even and on the odd cross-validation blocks, and each
+//! replay is taken only on the blocks its fit held out; its held-out gain is
+//! the share of the block energy residual it removes, its score that gain
+//! less the selection's penalty per identified value.
+
+use super::energy::gap_set;
+use super::import::Run;
+use super::replay::{replay, RunEffects, Sim};
+use super::report::GapSet;
+use super::{residual, GapError, Input};
+use crate::hcu::Controller;
+use crate::identify::{self, search::Role};
+use crate::setup::{load, Setup, SetupOptions};
+use rayon::prelude::*;
+
+/// Step the identification replays at (the runs are averaged onto it).
+const IDENTIFY_DT_S: f64 = 0.5;
+
+/// A value the effect moved.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ValueMove {
+    pub name: String,
+    pub unit: String,
+    pub prior: f64,
+    /// Fitted on the even blocks, and on the odd ones.
+    pub fitted_even: f64,
+    pub fitted_odd: f64,
+}
+
+/// The effect's evaluation.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct StrategyEffect {
+    /// Share of the held-out block energy residual removed.
+    pub gain: f64,
+    /// Gain less the penalty per identified value.
+    pub score: f64,
+    pub identified_values: usize,
+    pub gap_before: GapSet,
+    pub gap_after: GapSet,
+    /// Engine-on disagreement with the car before / after (decision channel).
+    pub disagreement_before: Option<f64>,
+    pub disagreement_after: Option<f64>,
+    pub values: Vec<ValueMove>,
+    /// Named by the selection: its score beats the margin and every
+    /// physical effect's first-round score.
+    pub named: bool,
+    #[serde(skip)]
+    pub sims: Vec<Sim>,
+}
+
+/// Block energy residuals (primary channel) of every run.
+fn block_residuals(runs: &[Run], sims: &[Sim]) -> Vec<f64> {
+    let mut out = Vec::new();
+    for (r, s) in runs.iter().zip(sims) {
+        let Some(c) = residual::primary(r, s) else { continue };
+        let res = residual::residuals(r, s);
+        let Some(e) = res.get(&c) else { continue };
+        for (a, b) in r.block_ranges() {
+            out.push(e[a..b.min(e.len())].iter().sum::<f64>() * r.dt_s);
+        }
+    }
+    out
+}
+
+fn setup_at(s: &Setup, dt_s: f64, text: &str) -> Result<Setup, GapError> {
+    let src = crate::diag::SourceFile::new(s.strategy.name.clone(), text);
+    load(
+        s.vehicle.clone(),
+        src,
+        &SetupOptions {
+            dt_s,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| GapError::Strategy { reason: format!("{e}") })
+}
+
+/// Evaluate the effect on the target runs (replayed with the base model
+/// effects `fx`, as `base_sims`). `None` when the strategy marks nothing free.
+pub(super) fn evaluate(
+    inp: &Input<'_>,
+    setup: &Setup,
+    fx: &[RunEffects],
+    base_sims: &[Sim],
+    penalty_per_value: f64,
+    idle_radps: Option<f64>,
+) -> Result<Option<StrategyEffect>, GapError> {
+    let free = match identify::free_values(setup) {
+        Ok(f) => f,
+        Err(identify::IdentifyError::NothingFree { .. }) => return Ok(None),
+        Err(e) => return Err(GapError::Strategy { reason: format!("{e}") }),
+    };
+    let dt = inp.target.first().map(|r| r.dt_s).unwrap_or(IDENTIFY_DT_S);
+    let k = ((IDENTIFY_DT_S / dt).round() as usize).max(1);
+    let id_setup = setup_at(setup, dt * k as f64, &setup.strategy.text)?;
+    let coarse: Vec<Run> = inp.target.iter().map(|r| r.decimated(k)).collect();
+    // Fit on one parity (the other held out); the fine-grid parity of each step.
+    let fit_on = |parity: u8| -> Result<identify::Identified, GapError> {
+        let held: Vec<Vec<bool>> = coarse
+            .iter()
+            .map(|r| r.parities().iter().map(|&p| p != parity).collect())
+            .collect();
+        identify::identify(&identify::Input {
+            setup: &id_setup,
+            fit: &coarse,
+            holdout: &[],
+            held_windows: &[],
+            held_steps: &held,
+        })
+        .map_err(|e| GapError::Strategy { reason: format!("{e}") })
+    };
+    let (even, odd) = (fit_on(0)?, fit_on(1)?);
+    // Replays: the strategy fitted on the odd blocks predicts the even ones, and back.
+    let replay_with = |text: &str| -> Result<Vec<Sim>, GapError> {
+        let s = setup_at(setup, dt, text)?;
+        let make = || -> Box<dyn Controller> { Box::new(s.controller()) };
+        inp.target
+            .par_iter()
+            .zip(fx)
+            .map(|(r, f)| replay(inp.spec, r, &make, f).map_err(GapError::from))
+            .collect()
+    };
+    let for_even = replay_with(&odd.text)?;
+    let for_odd = replay_with(&even.text)?;
+    let sims: Vec<Sim> = for_even
+        .into_iter()
+        .zip(&for_odd)
+        .zip(&inp.target)
+        .map(|((e, o), r)| e.spliced(o, &r.parities()))
+        .collect();
+    let sse = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
+    let (before, after) = (
+        sse(&block_residuals(&inp.target, base_sims)),
+        sse(&block_residuals(&inp.target, &sims)),
+    );
+    let gain = if before > 0.0 { 1.0 - after / before } else { 0.0 };
+    let identified_values = even
+        .report
+        .values
+        .iter()
+        .zip(&odd.report.values)
+        .filter(|(a, b)| a.role != Role::Unidentified || b.role != Role::Unidentified)
+        .count();
+    let values = free
+        .iter()
+        .zip(even.report.values.iter().zip(&odd.report.values))
+        .filter(|(_, (a, b))| a.role != Role::Unidentified || b.role != Role::Unidentified)
+        .map(|(f, (a, b))| ValueMove {
+            name: f.name.clone(),
+            unit: f.unit.clone(),
+            prior: a.prior,
+            fitted_even: a.fitted,
+            fitted_odd: b.fitted,
+        })
+        .collect();
+    let dis = |s: &[Sim]| super::decisions::compare(&inp.target, s, idle_radps).map(|d| d.disagreement);
+    Ok(Some(StrategyEffect {
+        gain,
+        score: gain - penalty_per_value * identified_values as f64,
+        identified_values,
+        gap_before: gap_set(&inp.target, base_sims, inp.spec),
+        gap_after: gap_set(&inp.target, &sims, inp.spec),
+        disagreement_before: dis(base_sims),
+        disagreement_after: dis(&sims),
+        values,
+        named: false,
+        sims,
+    }))
+}
