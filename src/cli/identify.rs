@@ -92,9 +92,19 @@ fn text(r: &Report) -> String {
             (_, true) => "  AT A BOUND of its range",
             _ => "",
         };
+        let plausible = v
+            .plausible
+            .map(|(a, b)| {
+                format!(
+                    "  fits as well: {}..{}",
+                    identify::emit::short(a),
+                    identify::emit::short(b)
+                )
+            })
+            .unwrap_or_default();
         let _ = writeln!(
             o,
-            "  {:<28} {:>10} -> {:>10} {:<5} {:<18} {:?}{note}",
+            "  {:<28} {:>10} -> {:>10} {:<5} {:<18} {:?}{note}{plausible}",
             v.name,
             identify::emit::short(v.prior),
             identify::emit::short(v.fitted),

@@ -440,14 +440,17 @@ pub fn page(r: &Report, p: &Pictures) -> String {
         agreement_row(&mut s, "held-out runs, prior", a, None);
         agreement_row(&mut s, "held-out runs, identified", b, r.baseline.holdout);
     }
-    s += "</table><h2>Values</h2><table><tr><th>value</th><th>prior</th><th>identified</th><th>unit</th><th>role</th></tr>";
+    s += "</table><h2>Values</h2><table><tr><th>value</th><th>prior</th><th>identified</th><th>fits as well</th><th>unit</th><th>role</th></tr>";
     for v in &r.values {
         let _ = write!(
             s,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:?}{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:?}{}</td></tr>",
             esc(&v.name),
             super::emit::short(v.prior),
             super::emit::short(v.fitted),
+            v.plausible
+                .map(|(a, b)| format!("{}…{}", super::emit::short(a), super::emit::short(b)))
+                .unwrap_or_default(),
             esc(&v.unit),
             v.role,
             if v.at_bound { " (at a bound)" } else { "" }

@@ -42,6 +42,10 @@ pub struct ValueReport {
     pub role: Role,
     /// Ended on a bound of its range (the range may be too narrow).
     pub at_bound: bool,
+    /// Decision values: the part of the range that fits as well (within
+    /// 0.1 % of the decisions), the others held; a wide one means the runs
+    /// do not pin the value. Split values: ± one standard error.
+    pub plausible: Option<(f64, f64)>,
 }
 
 /// Agreement of one run, before and after.
@@ -328,7 +332,8 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
         .iter()
         .zip(&found.x)
         .zip(&found.roles)
-        .map(|((f, &x), &role)| {
+        .enumerate()
+        .map(|(k, ((f, &x), &role))| {
             let tol = 1e-9 * (f.hi - f.lo).abs().max(1.0);
             ValueReport {
                 name: f.name.clone(),
@@ -339,6 +344,12 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
                 hi: f.hi.is_finite().then(|| f.shown(f.hi)),
                 role,
                 at_bound: role != Role::Unidentified && ((x - f.lo).abs() < tol || (x - f.hi).abs() < tol),
+                plausible: match (role, found.plausible[k], found.std_error[k]) {
+                    (Role::Unidentified, _, _) => None,
+                    (_, Some((a, b)), _) => Some((f.shown(a), f.shown(b))),
+                    (Role::Split, None, se) if se.is_finite() => Some((f.shown(x - se), f.shown(x + se))),
+                    _ => None,
+                },
             }
         })
         .collect();

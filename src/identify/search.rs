@@ -203,6 +203,10 @@ pub struct Found {
     pub roles: Vec<Role>,
     /// Standard error of each split value (∞ where not estimated), SI.
     pub std_error: Vec<f64>,
+    /// For each decision value (and split threshold), the range of its
+    /// scan grid, the others held at the result, whose cost stays within
+    /// [`PLATEAU_COST`] of the best: how well the runs pin it. SI.
+    pub plausible: Vec<Option<(f64, f64)>>,
     pub prior: Score,
     pub best: Score,
     pub evaluations: usize,
@@ -504,6 +508,26 @@ fn refine(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) {
     }
 }
 
+/// A cost within this of the best counts as equally good (0.1 % of the
+/// samples' decisions) for the plausible ranges.
+pub const PLATEAU_COST: f64 = 0.001;
+
+/// The plausible range of value `i` at the result `x` (see [`Found::plausible`]).
+fn plateau(pb: &Problem, x: &[f64], best: &Score, i: usize) -> (f64, f64) {
+    let (lo, hi) = pb.span_of(&pb.free[i]);
+    let mut xi = x.to_vec();
+    let (mut a, mut b) = (x[i], x[i]);
+    for k in 0..COARSE_POINTS {
+        let v = lo + (hi - lo) * k as f64 / (COARSE_POINTS - 1) as f64;
+        xi[i] = v;
+        if pb.score(&xi).cost() <= best.cost() + PLATEAU_COST {
+            a = a.min(v);
+            b = b.max(v);
+        }
+    }
+    (a, b)
+}
+
 /// Run the whole search from the priors.
 pub fn search(pb: &Problem) -> Found {
     let mut x: Vec<f64> = pb.free.iter().map(|f| f.prior).collect();
@@ -518,11 +542,15 @@ pub fn search(pb: &Problem) -> Found {
     fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
     refine(pb, &mut x, &mut best, &decision);
     fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
+    let plausible = (0..x.len())
+        .map(|i| decision.contains(&i).then(|| plateau(pb, &x, &best, i)))
+        .collect();
     let evaluations = *pb.evaluations.borrow();
     Found {
         x,
         roles,
         std_error,
+        plausible,
         prior,
         best,
         evaluations,

@@ -51,7 +51,10 @@ fn v3_round_trip() {
     let page = identify::html::page(r, &found.pictures);
     assert!(page.contains("<svg") && !page.contains("plot failed"));
     for v in &r.values {
-        eprintln!("{:<28} {:>8.3} -> {:>8.3} {:?}", v.name, v.prior, v.fitted, v.role);
+        eprintln!(
+            "{:<28} {:>8.3} -> {:>8.3} {:?} {:?}",
+            v.name, v.prior, v.fitted, v.role, v.plausible
+        );
     }
     eprintln!(
         "fit {:?}",
