@@ -1,6 +1,7 @@
 //! A measured run turned into what the strategy would have read, step by
 //! step (open loop): speed and acceleration from the log, the driver's wheel
-//! request rebuilt from the road load, mass and measured acceleration, the
+//! request rebuilt from the road load, mass, measured acceleration and the
+//! driveline efficiency, the
 //! gear from engine speed over wheel speed (the vehicle's shift schedule
 //! where the engine is off), SOC, battery energy and temperatures from the
 //! log, component limits from the vehicle's maps. Also what the log says
@@ -248,6 +249,12 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
         };
         let ratio = gb.ratio_total(gear);
         let w_in = w_w * ratio;
+        // The driver's request is what the powertrain must give at the
+        // gearbox input: the wheels' need over the driveline efficiency in
+        // traction, under it in braking (as the plant's driver ends up
+        // asking in closed loop, compensating the losses).
+        let eta = gb.eff_total(gear).clamp(0.5, 1.0);
+        let trq_req = if trq_req > 0.0 { trq_req / eta } else { trq_req * eta };
         let eng = plant.engine.as_ref();
         let w_e = if engine_on[k] { n_eng[k] } else { w_in.max(idle) };
         let soc_k = soc.map(|s| s[k]).unwrap_or(0.0);

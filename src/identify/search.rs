@@ -129,7 +129,7 @@ impl<'a> Problem<'a> {
         let mut t = Tally::default();
         for (i, log) in self.runs.iter().enumerate() {
             replay(&mut vm, self.plant, log, &mut bufs[i]);
-            t.add_with(log, &bufs[i], self.masks[i].as_deref(), false);
+            t.add_with(log, &bufs[i], self.masks[i].as_deref(), true);
         }
         Some(t)
     }

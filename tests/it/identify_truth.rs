@@ -235,8 +235,8 @@ pub const MAP: &str = r#"(dataset: "v3_truth", time: (column: "time_s", unit: "s
   (channel: coolant_temp, column: "coolant_temp_c", unit: "degC"),
 ])"#;
 
-/// The truth driven over `s`, logged at 1 Hz with noise (speed σ 0.2 km/h,
-/// current σ 1 A), imported through the column map.
+/// The truth driven over `s`, logged at 1 Hz (means over each second) with
+/// noise (speed σ 0.2 km/h, current σ 1 A), imported through the column map.
 pub fn measured(truth: &str, s: &Spec, seed: u64) -> Run {
     measured_for(V3, truth, s, seed)
 }
@@ -259,10 +259,17 @@ pub fn measured_for(stem: &str, truth: &str, s: &Spec, seed: u64) -> Run {
     let mut rng = Rng(seed);
     let mut csv = format!("time_s,{}\n", cols.join(","));
     let every = (1.0 / DT_TRUTH).round() as usize;
-    for k in (0..tr.by_name("time_s").unwrap().len()).step_by(every) {
+    let n = tr.by_name("time_s").unwrap().len();
+    for k in (0..n).step_by(every) {
         write!(csv, "{}", k / every).unwrap();
+        // A logger's 1 Hz value is the mean over the second around its time
+        // stamp (a sample at the exact step would catch the strategy's
+        // one-step torque transients at every cycle second, and bias every
+        // integral of the current).
+        let (a, b) = (k.saturating_sub(every / 2), (k + every / 2).min(n));
         for (d, sd) in data.iter().zip(noise) {
-            write!(csv, ",{:.4}", d[k] + sd * rng.n()).unwrap();
+            let mean = d[a..b].iter().sum::<f64>() / (b - a) as f64;
+            write!(csv, ",{:.4}", mean + sd * rng.n()).unwrap();
         }
         csv.push('\n');
     }
