@@ -12,7 +12,7 @@ use super::replay::{replay, RunEffects, Sim};
 use super::report::GapSet;
 use super::{residual, GapError, Input};
 use crate::hcu::Controller;
-use crate::identify::{self, search::Role};
+use crate::identify::{self, search::Role, IdentifyError};
 use crate::setup::{load, Setup, SetupOptions};
 use rayon::prelude::*;
 
@@ -98,10 +98,22 @@ pub(super) fn evaluate(
     let id_setup = setup_at(setup, dt * k as f64, &setup.strategy.text)?;
     let coarse: Vec<Run> = inp.target.iter().map(|r| r.decimated(k)).collect();
     // Fit on one parity (the other held out); the fine-grid parity of each step.
-    let fit_on = |parity: u8| -> Result<identify::Identified, GapError> {
+    // Held on the coarse grid: a coarse step holding any fine step of the
+    // other parity (the fine grid's blocks are the ones judged).
+    let fine_par: Vec<Vec<u8>> = inp.target.iter().map(|r| r.parities()).collect();
+    let fit_on = |parity: u8| -> Result<identify::Identified, identify::IdentifyError> {
         let held: Vec<Vec<bool>> = coarse
             .iter()
-            .map(|r| r.parities().iter().map(|&p| p != parity).collect())
+            .zip(&fine_par)
+            .map(|(c, fp)| {
+                (0..c.n)
+                    .map(|i| {
+                        fp[(i * k).min(fp.len())..((i + 1) * k).min(fp.len())]
+                            .iter()
+                            .any(|&p| p != parity)
+                    })
+                    .collect()
+            })
             .collect();
         identify::identify(&identify::Input {
             setup: &id_setup,
@@ -110,9 +122,15 @@ pub(super) fn evaluate(
             held_windows: &[],
             held_steps: &held,
         })
-        .map_err(|e| GapError::Strategy { reason: format!("{e}") })
     };
-    let (even, odd) = (fit_on(0)?, fit_on(1)?);
+    // A target with a single block (or too short) leaves one parity
+    // without steps: the effect cannot be judged, so it is not offered.
+    let (even, odd) = match (fit_on(0), fit_on(1)) {
+        (Ok(a), Ok(b)) => (a, b),
+        (Err(IdentifyError::NothingToFit | IdentifyError::ShortRun { .. }), _)
+        | (_, Err(IdentifyError::NothingToFit | IdentifyError::ShortRun { .. })) => return Ok(None),
+        (Err(e), _) | (_, Err(e)) => return Err(GapError::Strategy { reason: format!("{e}") }),
+    };
     // Replays: the strategy fitted on the odd blocks predicts the even ones, and back.
     let replay_with = |text: &str| -> Result<Vec<Sim>, GapError> {
         let s = setup_at(setup, dt, text)?;

@@ -28,6 +28,21 @@ pub fn short(x: f64) -> String {
     }
 }
 
+/// [`short`], with as many more digits as it takes to stay within
+/// `[lo, hi]` (values in the same unit): a value fitted at a bound must
+/// not be printed just outside it, where the compiler would refuse it.
+pub fn short_within(x: f64, lo: f64, hi: f64) -> String {
+    let s = short(x);
+    let inside = |t: &str| t.parse::<f64>().is_ok_and(|v| v >= lo && v <= hi);
+    if !(lo <= x && x <= hi) || inside(&s) {
+        return s;
+    }
+    (5..=17)
+        .map(|d| format!("{:.*e}", d, x))
+        .find(|t| inside(t))
+        .unwrap_or_else(|| format!("{x:e}"))
+}
+
 fn nums(l: &NumList, out: &mut Vec<(usize, usize)>) {
     for it in &l.items {
         match it {
@@ -66,7 +81,7 @@ pub fn rewrite(text: &str, ast: &File, free: &[Free], x: &[f64], block: &[String
                     }
                     _ => f.scale,
                 };
-                let num = short(x[k] / scale);
+                let num = short_within(x[k] / scale, f.lo / scale, f.hi / scale);
                 let new = match unit {
                     Some(u) => format!("{num} {u}"),
                     None => num,
@@ -78,11 +93,13 @@ pub fn rewrite(text: &str, ast: &File, free: &[Free], x: &[f64], block: &[String
                 let me = table_ix;
                 table_ix += 1;
                 let Some(body) = &d.body else { continue };
-                let cells: Vec<(usize, f64)> = free
+                let cells: Vec<(usize, String)> = free
                     .iter()
                     .zip(x)
                     .filter_map(|(f, &v)| match f.target {
-                        Target::Cell { table, cell } if table == me => Some((cell, v / f.scale)),
+                        Target::Cell { table, cell } if table == me => {
+                            Some((cell, short_within(v / f.scale, f.lo / f.scale, f.hi / f.scale)))
+                        }
                         _ => None,
                     })
                     .collect();
@@ -96,7 +113,7 @@ pub fn rewrite(text: &str, ast: &File, free: &[Free], x: &[f64], block: &[String
                 nums(&row.values, &mut spans);
                 for (cell, v) in cells {
                     if let Some(&(a, b)) = spans.get(cell) {
-                        edits.push((a, b, short(v)));
+                        edits.push((a, b, v));
                     }
                 }
             }

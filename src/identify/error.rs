@@ -47,6 +47,17 @@ pub enum IdentifyError {
         strategy_dt_s: f64,
     },
 
+    #[error("held-out steps given for {given} runs, but {runs} runs are fitted (each needs one flag per step)")]
+    #[diagnostic(code(emsc::identify::held_steps))]
+    HeldSteps { runs: usize, given: usize },
+
+    #[error("every step of the fitting runs is held out: nothing is left to fit on")]
+    #[diagnostic(
+        code(emsc::identify::nothing_to_fit),
+        help("hold out less (shorter --held-out-windows), or give more fitting runs")
+    )]
+    NothingToFit,
+
     #[error("the strategy does not compile with its prior values: {reason}")]
     #[diagnostic(code(emsc::identify::prior))]
     Prior { reason: String },

@@ -158,7 +158,7 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
                 )?),
             }
         } else {
-            run.get(Channel::Soc)
+            run.get(Channel::Soc).or(derived_soc.as_deref())
         };
     let p_batt = if reads(read, "e_batt_used") {
         Some(need(
@@ -257,7 +257,15 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
         let trq_req = if trq_req > 0.0 { trq_req / eta } else { trq_req * eta };
         let eng = plant.engine.as_ref();
         let w_e = if engine_on[k] { n_eng[k] } else { w_in.max(idle) };
-        let soc_k = soc.map(|s| s[k]).unwrap_or(0.0);
+        // Without any SOC (not read by the strategy, nor loggable) the
+        // limits are taken at the vehicle's initial SOC.
+        let soc_k = soc.map(|s| s[k]).unwrap_or_else(|| {
+            plant
+                .battery
+                .as_ref()
+                .map(|b| b.displayed_soc(plant.soc0))
+                .unwrap_or(0.0)
+        });
         let tb = t_batt
             .map(|t| t[k])
             .or_else(|| t_amb.map(|t| t[k]))

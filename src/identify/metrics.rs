@@ -180,6 +180,7 @@ pub struct Tally {
     sq_err: f64,
     sq_ref: f64,
     power_n: usize,
+    /// Some counted run logs battery power (the power figures pool those runs).
     has_power: bool,
     /// (samples, agree, logged on) per cell, speed-major.
     cells: Vec<(usize, usize, usize)>,
@@ -203,7 +204,7 @@ impl Default for Tally {
             sq_err: 0.0,
             sq_ref: 0.0,
             power_n: 0,
-            has_power: true,
+            has_power: false,
             cells: vec![(0, 0, 0); (SPEED_EDGES_KMH.len() + 1) * (POWER_EDGES_KW.len() + 1)],
         }
     }
@@ -227,10 +228,18 @@ impl Tally {
         } else {
             vec![false; n]
         };
+        // 5 s averages over the counted steps only (a held-out step's power
+        // must not reach a counted step's average).
         let (mut ours, mut theirs) = (Vec::new(), Vec::new());
         if let Some(mp) = &log.machine_power_w {
-            smooth(&d.machine_power_w[..n], dt, &mut ours);
-            smooth(&mp[..n], dt, &mut theirs);
+            let w: Vec<f64> = (0..n).map(|k| counts(k) as u8 as f64).collect();
+            let (mut den, mut a, mut b) = (Vec::new(), Vec::new(), Vec::new());
+            smooth(&w, dt, &mut den);
+            let pick = |x: &[f64]| -> Vec<f64> { (0..n).map(|k| x[k] * w[k]).collect() };
+            smooth(&pick(&d.machine_power_w[..n]), dt, &mut a);
+            smooth(&pick(&mp[..n]), dt, &mut b);
+            ours = a.iter().zip(&den).map(|(x, d)| x / d.max(1e-12)).collect();
+            theirs = b.iter().zip(&den).map(|(x, d)| x / d.max(1e-12)).collect();
         }
         let vs = edges(&SPEED_EDGES_KMH);
         let ps = edges(&POWER_EDGES_KW);
@@ -241,6 +250,7 @@ impl Tally {
             let i = &log.inputs[k];
             let (m_on, r_on) = (log.engine_on[k], d.engine_on[k]);
             if let Some(mp) = &log.machine_power_w {
+                self.has_power = true;
                 let e = ours[k] - theirs[k];
                 self.sq_err += e * e;
                 self.sq_ref += theirs[k] * theirs[k];
@@ -248,8 +258,6 @@ impl Tally {
                 let a = Class::of(i.v_mps, m_on, mp[k]) as usize;
                 let b = Class::of(i.v_mps, r_on, d.machine_power_w[k]) as usize;
                 self.confusion[a][b] += 1;
-            } else {
-                self.has_power = false;
             }
             if near[k] {
                 continue;

@@ -186,7 +186,7 @@ fn agreement_at(
     masks: &[Option<Vec<bool>>],
 ) -> Result<(Agreement, Vec<Agreement>), IdentifyError> {
     let mut vm = pb.vm_at(x).ok_or_else(|| IdentifyError::Prior {
-        reason: "the identified values do not compile".into(),
+        reason: "the values judged do not compile".into(),
     })?;
     let mut pooled = Tally::default();
     let mut each = Vec::new();
@@ -228,6 +228,16 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
     let base = setup.vehicle.spec.calibration.clone();
     let dt_s = setup.compiled.chunk.dt_s;
     let windows = input.held_windows;
+    if !input.held_steps.is_empty() {
+        let bad = input.held_steps.len() != fit_logs.len()
+            || input.held_steps.iter().zip(&fit_logs).any(|(h, l)| h.len() != l.n());
+        if bad {
+            return Err(IdentifyError::HeldSteps {
+                runs: fit_logs.len(),
+                given: input.held_steps.len(),
+            });
+        }
+    }
     // Per fitting run, the held-out steps: in a window, or marked.
     let held: Vec<Option<Vec<bool>>> = fit_logs
         .iter()
@@ -246,6 +256,14 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
         .iter()
         .map(|h| h.as_ref().map(|h| h.iter().map(|x| !x).collect()))
         .collect();
+    let counted: usize = fit_logs
+        .iter()
+        .zip(&masks)
+        .map(|(l, m)| m.as_ref().map(|m| m.iter().filter(|x| **x).count()).unwrap_or(l.n()))
+        .sum();
+    if counted == 0 {
+        return Err(IdentifyError::NothingToFit);
+    }
     let pb = Problem::new(
         &setup.strategy,
         &setup.vehicle,
@@ -287,7 +305,7 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
                 .iter()
                 .zip(pe.into_iter().zip(ie))
                 .map(|(l, (p, i))| RunReport {
-                    name: format!("{} (held-out windows)", l.name),
+                    name: format!("{} (held-out part)", l.name),
                     set: "holdout",
                     prior: p,
                     identified: i,
@@ -390,8 +408,12 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
             })
             .collect();
         block.push(format!(
-            "held-out windows {}: engine-on agreement {} -> {}",
-            w.join(", "),
+            "held-out {}: engine-on agreement {} -> {}",
+            if w.is_empty() {
+                "steps".to_string()
+            } else {
+                format!("windows {}", w.join(", "))
+            },
             pct(p.engine_on_agreement),
             pct(i.engine_on_agreement)
         ));

@@ -150,9 +150,14 @@ impl<'a> Problem<'a> {
         let bufs = self.bufs.borrow();
         let mut on = Vec::new();
         let mut p = Vec::new();
-        for b in bufs.iter() {
-            on.extend_from_slice(&b.engine_on);
-            p.extend_from_slice(&b.machine_power_w);
+        // Only the counted steps: a held-out step must not decide a role.
+        for (b, m) in bufs.iter().zip(&self.masks) {
+            for k in 0..b.engine_on.len() {
+                if m.as_ref().is_none_or(|m| m.get(k).copied().unwrap_or(false)) {
+                    on.push(b.engine_on[k]);
+                    p.push(b.machine_power_w[k]);
+                }
+            }
         }
         Some((on, p))
     }
@@ -276,7 +281,7 @@ fn scan(pb: &Problem, x: &mut [f64], best: &mut Score, i: usize, lo: f64, hi: f6
     let x_keep = x[i];
     let mut arg = x_keep;
     for k in 0..n {
-        let v = lo + (hi - lo) * k as f64 / (n - 1) as f64;
+        let v = (lo + (hi - lo) * k as f64 / (n - 1) as f64).min(hi);
         x[i] = v;
         let s = pb.score(x);
         // Ties go to the point nearer the prior (no drift on a plateau).
@@ -324,11 +329,15 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> Vec<f64
             pb.runs
                 .iter()
                 .zip(bufs.iter())
-                .filter(|(l, _)| l.machine_power_w.is_some())
-                .flat_map(|(l, b)| {
+                .zip(&pb.masks)
+                .filter(|((l, _), _)| l.machine_power_w.is_some())
+                .flat_map(|((l, b), m)| {
                     let near = near_transitions(&l.engine_on, l.dt_s);
                     (0..l.n())
-                        .map(move |k| l.engine_on[k] == b.engine_on[k] && !near[k])
+                        .map(move |k| {
+                            let counted = m.as_ref().is_none_or(|m| m.get(k).copied().unwrap_or(false));
+                            counted && l.engine_on[k] == b.engine_on[k] && !near[k]
+                        })
                         .collect::<Vec<_>>()
                 })
                 .collect()
@@ -518,7 +527,7 @@ fn plateau(pb: &Problem, x: &[f64], best: &Score, i: usize) -> (f64, f64) {
     let mut xi = x.to_vec();
     let (mut a, mut b) = (x[i], x[i]);
     for k in 0..COARSE_POINTS {
-        let v = lo + (hi - lo) * k as f64 / (COARSE_POINTS - 1) as f64;
+        let v = (lo + (hi - lo) * k as f64 / (COARSE_POINTS - 1) as f64).min(hi);
         xi[i] = v;
         if pb.score(&xi).cost() <= best.cost() + PLATEAU_COST {
             a = a.min(v);
@@ -542,6 +551,12 @@ pub fn search(pb: &Problem) -> Found {
     fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
     refine(pb, &mut x, &mut best, &decision);
     fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
+    // Never worse than the prior on the fitting runs (resetting weak split
+    // values can lose what the others gained around them).
+    if best.cost() > prior.cost() {
+        x = pb.free.iter().map(|f| f.prior).collect();
+        best = prior;
+    }
     let plausible = (0..x.len())
         .map(|i| decision.contains(&i).then(|| plateau(pb, &x, &best, i)))
         .collect();

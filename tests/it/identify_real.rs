@@ -313,3 +313,40 @@ fn bev_strategies_offer_no_strategy_effect() {
         );
     }
 }
+
+/// A value fitted at a bound is written inside its range (the compiler
+/// would refuse a rounding just outside it).
+#[test]
+fn written_numbers_stay_inside_their_fit_range() {
+    use emsc::identify::emit::{short, short_within};
+    assert_eq!(short(12.345), "12.35");
+    let s = short_within(12.345, 10.0, 12.345);
+    let v: f64 = s.parse().unwrap();
+    assert!((10.0..=12.345).contains(&v) && (v - 12.345).abs() < 1e-3, "{s}");
+    assert_eq!(short_within(11.0, 10.0, 12.345), "11");
+}
+
+/// Held-out step flags must match the fitting runs; holding out everything
+/// is refused instead of returning the prior as "identified".
+#[test]
+fn held_out_steps_are_checked() {
+    let st = setup_with(&strategy());
+    let runs = [run()];
+    let identify_with = |held: &[Vec<bool>]| {
+        identify::identify(&Input {
+            setup: &st,
+            fit: &runs,
+            holdout: &[],
+            held_windows: &[],
+            held_steps: held,
+        })
+    };
+    assert!(matches!(
+        identify_with(&[vec![false; 3]]),
+        Err(IdentifyError::HeldSteps { .. })
+    ));
+    assert!(matches!(
+        identify_with(&[vec![true; runs[0].n]]),
+        Err(IdentifyError::NothingToFit)
+    ));
+}
