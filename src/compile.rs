@@ -191,6 +191,25 @@ fn input_header_span(src: &SourceFile) -> diag::Span {
     diag::Span::new(0, end)
 }
 
+/// Steps a strategy's shortest timer should span at least.
+pub const STEPS_PER_TIMER: f64 = 3.0;
+
+/// The largest step of 0.5, 0.2, 0.1, 0.05, … s that gives the program's
+/// shortest timer at least [`STEPS_PER_TIMER`] steps (`default` without
+/// timers, never below 1 ms), and that timer.
+pub fn suited_step(program: &sema::hir::Program, default: f64) -> (f64, Option<f64>) {
+    let shortest = program.timers_s.iter().copied().fold(f64::INFINITY, f64::min);
+    if !shortest.is_finite() {
+        return (default, None);
+    }
+    let steps = [0.5, 0.2, 0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 0.001];
+    let dt = steps
+        .into_iter()
+        .find(|&d| d <= default + 1e-12 && shortest >= STEPS_PER_TIMER * d - 1e-12)
+        .unwrap_or(0.001);
+    (dt, Some(shortest))
+}
+
 /// Compile to verified bytecode. Errors (and warnings) come back as diagnostics.
 pub fn compile(input: &CompileInput<'_>) -> Result<Compiled, Vec<Diagnostic>> {
     let (checked, kept) = check_keep(input);

@@ -2,7 +2,6 @@
 
 use emsc::gap::{columns, import, Config, Input};
 use emsc::hcu::Controller;
-use emsc::setup::SetupOptions;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -47,9 +46,11 @@ pub struct GapArgs {
     /// strategy's decisions, leaving the powertrain physics as the gap.
     #[arg(long)]
     pub measured_split: bool,
-    /// Model step, s (0.001 ..= 1, as for `emsc run`).
-    #[arg(long, default_value_t = 0.5, value_name = "S")]
-    pub dt: f64,
+    /// Model step, s (0.001 ..= 1, as for `emsc run`); by default the
+    /// largest of 0.5, 0.2, 0.1, … s that gives the strategy's shortest
+    /// timer at least three steps.
+    #[arg(long, value_name = "S")]
+    pub dt: Option<f64>,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
     /// Write an HTML report (index.html with SVG plots) into this folder.
@@ -134,17 +135,6 @@ pub fn load_map(path: &Path) -> miette::Result<columns::ColumnMap> {
 }
 
 pub fn main(a: GapArgs) -> ExitCode {
-    if let Err(e) = super::check_step(a.dt) {
-        eprintln!("{e:?}");
-        return ExitCode::from(1);
-    }
-    let vehicle = match super::vehicle::load(&a.vehicle) {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("{e:?}");
-            return ExitCode::from(1);
-        }
-    };
     let map = match load_map(&a.columns) {
         Ok(m) => m,
         Err(e) => {
@@ -153,17 +143,14 @@ pub fn main(a: GapArgs) -> ExitCode {
         }
     };
     // The strategy, compiled once; each replay gets its own VM (and plant).
-    let opts = SetupOptions {
-        dt_s: a.dt,
-        ..Default::default()
-    };
-    let setup = match super::strategy::setup(vehicle, &a.vehicle, a.strategy.as_deref(), &opts) {
+    let setup = match super::strategy::setup_at_suited_step(&a.vehicle, a.strategy.as_deref(), a.dt) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("{e:?}");
             return ExitCode::from(1);
         }
     };
+    let dt = setup.compiled.chunk.dt_s;
     let (spec, compiled) = (&setup.vehicle.spec, &setup.compiled);
     let chunk = compiled.chunk.clone();
     let make = move || -> Box<dyn Controller> {
@@ -194,9 +181,9 @@ pub fn main(a: GapArgs) -> ExitCode {
     };
     let runs = (|| -> miette::Result<_> {
         Ok((
-            load_runs(&a.base, &map, a.dt)?,
-            load_runs(&a.target, &map, a.dt)?,
-            load_runs(&a.holdout, &map, a.dt)?,
+            load_runs(&a.base, &map, dt)?,
+            load_runs(&a.target, &map, dt)?,
+            load_runs(&a.holdout, &map, dt)?,
         ))
     })();
     let (base, target, holdout) = match runs {

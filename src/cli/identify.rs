@@ -3,7 +3,6 @@
 
 use super::gap::{load_map, load_runs, Format};
 use emsc::identify::{self, Agreement, Input, Report};
-use emsc::setup::SetupOptions;
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::PathBuf;
@@ -41,9 +40,11 @@ pub struct IdentifyArgs {
     /// Only replay the strategy as it is and report the agreement.
     #[arg(long)]
     pub replay_only: bool,
-    /// Step of the replay, s (the logs are resampled to it).
-    #[arg(long, default_value_t = 0.5, value_name = "S")]
-    pub dt: f64,
+    /// Step of the replay, s (the logs are resampled to it); by default the
+    /// largest of 0.5, 0.2, 0.1, … s that gives the strategy's shortest
+    /// timer at least three steps.
+    #[arg(long, value_name = "S")]
+    pub dt: Option<f64>,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
 }
@@ -174,16 +175,11 @@ pub fn main(a: IdentifyArgs) -> ExitCode {
 }
 
 fn run(a: IdentifyArgs) -> miette::Result<()> {
-    super::check_step(a.dt)?;
-    let vehicle = super::vehicle::load(&a.vehicle)?;
     let map = load_map(&a.columns)?;
-    let opts = SetupOptions {
-        dt_s: a.dt,
-        ..Default::default()
-    };
-    let setup = super::strategy::setup(vehicle, &a.vehicle, Some(&a.strategy), &opts)?;
-    let fit = load_runs(&a.runs, &map, a.dt)?;
-    let holdout = load_runs(&a.holdout, &map, a.dt)?;
+    let setup = super::strategy::setup_at_suited_step(&a.vehicle, Some(&a.strategy), a.dt)?;
+    let dt = setup.compiled.chunk.dt_s;
+    let fit = load_runs(&a.runs, &map, dt)?;
+    let holdout = load_runs(&a.holdout, &map, dt)?;
     if a.replay_only {
         let mut all = fit;
         all.extend(holdout);

@@ -43,3 +43,59 @@ pub fn setup(
         Err(e) => Err(miette::Report::new(e)),
     }
 }
+
+/// [`setup`] at the step `dt` when given (checked against the model's
+/// range); else at the step that suits the strategy: the largest of
+/// 0.5, 0.2, 0.1, … s that gives its shortest timer at least three steps
+/// (`emsc::compile::suited_step`), said on stderr.
+pub fn setup_at_suited_step(
+    vehicle_path: &Path,
+    strategy_override: Option<&Path>,
+    dt: Option<f64>,
+) -> miette::Result<Setup> {
+    let vehicle = super::vehicle::load(vehicle_path)?;
+    let dt = match dt {
+        Some(dt) => {
+            super::check_step(dt)?;
+            dt
+        }
+        None => {
+            // A quiet first compile at the coarsest step, only to read the timers.
+            let path = strategy_override
+                .map(Path::to_path_buf)
+                .unwrap_or_else(|| vehicle.default_strategy_path(vehicle_path));
+            let src = read_source(&path)?;
+            let probe = emsc::setup::load(
+                vehicle.clone(),
+                src,
+                &SetupOptions {
+                    dt_s: 0.5,
+                    ..Default::default()
+                },
+            );
+            match probe {
+                Ok(s) => {
+                    let (dt, shortest) = emsc::compile::suited_step(&s.compiled.program, 0.5);
+                    if let Some(t) = shortest {
+                        eprintln!(
+                            "note: --dt not given: {dt} s, so that the strategy's shortest timer ({t} s) spans at least {} steps",
+                            emsc::compile::STEPS_PER_TIMER
+                        );
+                    }
+                    dt
+                }
+                // The real compile below reports the errors.
+                Err(_) => 0.5,
+            }
+        }
+    };
+    setup(
+        vehicle,
+        vehicle_path,
+        strategy_override,
+        &SetupOptions {
+            dt_s: dt,
+            ..Default::default()
+        },
+    )
+}

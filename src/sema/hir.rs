@@ -301,6 +301,8 @@ pub struct Program {
     /// Evaluation order of one step (S4).
     pub schedule: Vec<Node>,
     pub allows: Vec<Allow>,
+    /// The times of every `after(t)` and `held(c, t)`, s (for a step that suits them).
+    pub timers_s: Vec<f64>,
 }
 
 impl Program {

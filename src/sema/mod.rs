@@ -161,6 +161,7 @@ impl<'a> Checker<'a> {
                 latches: Vec::new(),
                 schedule: Vec::new(),
                 allows: Vec::new(),
+                timers_s: Vec::new(),
             },
             signal_ast: Vec::new(),
             machine_ast: Vec::new(),

@@ -726,6 +726,9 @@ impl<'a> Checker<'a> {
     }
 
     fn timer_lint(&mut self, t: f64, steps: u32, sp: Span) {
+        if t > 0.0 && t.is_finite() {
+            self.prog.timers_s.push(t);
+        }
         let dt = self.opts.dt_s;
         if t > 0.0 && (t < dt || ((steps as f64) * dt - t).abs() > 1e-9 * t.max(1.0)) {
             self.timer_notes.push((sp, t, steps));

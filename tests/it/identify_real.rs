@@ -350,3 +350,30 @@ fn held_out_steps_are_checked() {
         Err(IdentifyError::NothingToFit)
     ));
 }
+
+/// The default step of `gap` and `identify` suits the strategy: its
+/// shortest timer spans at least three steps; without timers, 0.5 s.
+#[test]
+fn the_default_step_suits_the_strategy() {
+    use emsc::compile::suited_step;
+    let at = |stem: &str| {
+        let read = |p: &str| std::fs::read_to_string(root().join(p)).unwrap();
+        let v = format!("vehicles/{stem}.ron");
+        let vehicle = Vehicle::parse(SourceFile::new(v.clone(), read(&v))).unwrap();
+        let sp = format!("strategies/{stem}.ems");
+        let st = load(
+            vehicle,
+            SourceFile::new(sp.clone(), read(&sp)),
+            &SetupOptions {
+                dt_s: 0.5,
+                ..Default::default()
+            },
+        )
+        .unwrap_or_else(|e| panic!("{e:?}"));
+        suited_step(&st.compiled.program, 0.5)
+    };
+    // V3 debounces the engine start over 0.3 s.
+    assert_eq!(at("v3_p2_phev"), (0.1, Some(0.3)));
+    assert_eq!(at("prius_c"), (0.5, Some(2.0)));
+    assert_eq!(at("jlu_bev"), (0.5, None));
+}
