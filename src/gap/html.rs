@@ -1,79 +1,285 @@
-//! `--report DIR`: one HTML page with inline SVG plots (measured vs
-//! simulated traces, residual heat map over speed × wheel power,
-//! before/after bars per run).
+//! `--report DIR`: one HTML page with SVG plots (plotters): measured and
+//! simulated traces of each run over time, the residual share and the
+//! engine-decision disagreement as heat maps over speed × wheel power, and
+//! the energy error per run before and after.
 
-use super::report::Report;
+use super::report::{Report, TracePlot};
+use plotters::prelude::*;
 use std::fmt::Write;
+
+const W: u32 = 960;
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-#[allow(clippy::too_many_arguments)]
-fn polyline(xs: &[f64], dt: f64, x0: f64, w: f64, h: f64, lo: f64, hi: f64, color: &str) -> String {
-    let n = xs.len().max(2);
-    let step = (n / 800).max(1);
-    let pts: Vec<String> = (0..xs.len())
-        .step_by(step)
-        .map(|k| {
-            let x = x0 + w * k as f64 / (n - 1) as f64;
-            let y = h - (xs[k] - lo) / (hi - lo).max(1e-9) * h;
-            format!("{x:.1},{y:.1}")
-        })
-        .collect();
-    let _ = dt;
-    format!(
-        "<polyline fill=\"none\" stroke=\"{color}\" stroke-width=\"1\" points=\"{}\"/>",
-        pts.join(" ")
-    )
+type Res = Result<(), String>;
+
+fn err<E: std::fmt::Debug>(e: E) -> String {
+    format!("{e:?}")
+}
+
+fn svg(out: &mut String, f: impl FnOnce(&mut String) -> Res) {
+    let mut s = String::new();
+    match f(&mut s) {
+        Ok(()) => out.push_str(&s),
+        Err(e) => {
+            let _ = write!(out, "<p>(plot failed: {})</p>", esc(&e));
+        }
+    }
+}
+
+/// The channel's display unit and the factor from SI.
+fn display_unit(channel: &str) -> (&'static str, f64) {
+    match channel {
+        "battery_power" => ("kW", 1e-3),
+        "fuel_rate" | "co2_rate" => ("g/s", 1.0),
+        _ => ("", 1.0),
+    }
+}
+
+fn range(xs: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = xs
+        .filter(|x| x.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    if lo >= hi || lo.is_nan() || hi.is_nan() {
+        let c = if lo.is_finite() { lo } else { 0.0 };
+        return (c - 1.0, c + 1.0);
+    }
+    let pad = 0.04 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+/// Measured (black), before (red) and after (blue) over time.
+fn trace(t: &TracePlot, out: &mut String) -> Res {
+    let (unit, k) = display_unit(&t.channel);
+    let series = [
+        (&t.measured, BLACK, "measured"),
+        (&t.before, RGBColor(214, 39, 40), "model before"),
+        (&t.after, RGBColor(31, 119, 180), "model after"),
+    ];
+    let n = t.measured.len().max(2);
+    let t1 = (n - 1) as f64 * t.dt_s;
+    let (y0, y1) = range(series.iter().flat_map(|(v, _, _)| v.iter().map(|x| x * k)));
+    let root = SVGBackend::with_string(out, (W, 260)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut c = ChartBuilder::on(&root)
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t1, y0..y1)
+        .map_err(err)?;
+    c.configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(format!("{} ({unit})", t.channel))
+        .draw()
+        .map_err(err)?;
+    let step = (n / 1500).max(1);
+    for (v, col, label) in series {
+        c.draw_series(LineSeries::new(
+            (0..v.len()).step_by(step).map(|i| (i as f64 * t.dt_s, v[i] * k)),
+            col.stroke_width(1),
+        ))
+        .map_err(err)?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], col.stroke_width(2)));
+    }
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Speed bins of `where` (0-20 … 140-160 km/h) and wheel power bins, in order.
+const SPEED_BINS: usize = 8;
+const POWER_BINS: [&str; 5] = ["<-20 kW", "-20..0 kW", "0..10 kW", "10..30 kW", ">30 kW"];
+
+/// (speed bin, power bin) of a `where` bin label such as `20-40 km/h × 0..10 kW`.
+fn cell_of(bin: &str) -> Option<(usize, usize)> {
+    let (v, p) = bin.split_once(" × ")?;
+    let lo: f64 = v.split('-').next()?.trim().parse().ok()?;
+    let i = ((lo / 20.0).round() as usize).min(SPEED_BINS - 1);
+    let j = POWER_BINS.iter().position(|b| *b == p.trim())?;
+    Some((i, j))
+}
+
+/// A heat map over speed × wheel power: `value` in −1..1 coloured red
+/// (positive) or blue (negative), or 0..1 in red only, with its label.
+fn heat_map(cells: &[(usize, usize, f64, String)], signed: bool, out: &mut String) -> Res {
+    let root = SVGBackend::with_string(out, (W, 300)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut c = ChartBuilder::on(&root)
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..SPEED_BINS as f64, 0.0..POWER_BINS.len() as f64)
+        .map_err(err)?;
+    let xl = |x: &f64| {
+        let i = x.round() as usize;
+        if i <= SPEED_BINS {
+            format!("{}", i * 20)
+        } else {
+            String::new()
+        }
+    };
+    let yl = |y: &f64| {
+        let j = (y - 0.5).round();
+        if (0.0..POWER_BINS.len() as f64).contains(&j) && (y - 0.5 - j).abs() < 1e-6 {
+            POWER_BINS[j as usize].to_string()
+        } else {
+            String::new()
+        }
+    };
+    c.configure_mesh()
+        .disable_mesh()
+        .x_labels(SPEED_BINS + 1)
+        .y_labels(2 * POWER_BINS.len() + 1)
+        .x_label_formatter(&xl)
+        .y_label_formatter(&yl)
+        .x_desc("speed (km/h)")
+        .y_desc("wheel power")
+        .draw()
+        .map_err(err)?;
+    let mx = cells.iter().map(|c| c.2.abs()).fold(1e-9, f64::max);
+    for (i, j, v, label) in cells {
+        let a = (v.abs() / mx).clamp(0.0, 1.0);
+        let col = if *v >= 0.0 || !signed {
+            RGBColor(214, 39, 40).mix(0.15 + 0.85 * a)
+        } else {
+            RGBColor(31, 119, 180).mix(0.15 + 0.85 * a)
+        };
+        let (x, y) = (*i as f64, *j as f64);
+        c.draw_series(std::iter::once(Rectangle::new(
+            [(x + 0.03, y + 0.05), (x + 0.97, y + 0.95)],
+            col.filled(),
+        )))
+        .map_err(err)?;
+        c.draw_series(std::iter::once(Text::new(
+            label.clone(),
+            (x + 0.08, y + 0.6),
+            ("sans-serif", 12).into_font(),
+        )))
+        .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Energy error per run before (red) and after (blue), %.
+fn error_bars(rows: &[(String, Option<f64>, Option<f64>)], out: &mut String) -> Res {
+    let h = (40 + 26 * rows.len()) as u32;
+    let mx = rows
+        .iter()
+        .flat_map(|(_, b, a)| [b.unwrap_or(0.0), a.unwrap_or(0.0)])
+        .fold(1e-3, |m: f64, e| m.max(e.abs() * 100.0))
+        * 1.1;
+    let root = SVGBackend::with_string(out, (W, h.max(120))).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let names: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
+    let n = rows.len().max(1);
+    let mut c = ChartBuilder::on(&root)
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(220)
+        .build_cartesian_2d(-mx..mx, 0.0..n as f64)
+        .map_err(err)?;
+    let yl = |y: &f64| {
+        let j = (y - 0.5).round();
+        if j >= 0.0 && (j as usize) < names.len() && (y - 0.5 - j).abs() < 1e-6 {
+            names[j as usize].clone()
+        } else {
+            String::new()
+        }
+    };
+    c.configure_mesh()
+        .y_labels(2 * n + 1)
+        .y_label_formatter(&yl)
+        .x_desc("energy error, (model − measured) / measured (%)")
+        .draw()
+        .map_err(err)?;
+    for (j, (_, b, a)) in rows.iter().enumerate() {
+        let y = j as f64;
+        for (e, dy, col) in [(b, 0.15, RGBColor(214, 39, 40)), (a, 0.5, RGBColor(31, 119, 180))] {
+            if let Some(e) = e {
+                let x = e * 100.0;
+                c.draw_series(std::iter::once(Rectangle::new(
+                    [(0.0f64.min(x), y + dy), (0.0f64.max(x), y + dy + 0.33)],
+                    col.filled(),
+                )))
+                .map_err(err)?;
+            }
+        }
+    }
+    root.present().map_err(err)?;
+    Ok(())
 }
 
 /// The page.
 pub fn page(r: &Report) -> String {
     let mut s = String::new();
-    let _ = write!(s, "<!doctype html><html><head><meta charset=\"utf-8\"><title>emsc gap: {}</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} pre{{background:#f4f4f4;padding:8px}}</style></head><body>", esc(&r.vehicle));
-    let _ = write!(s, "<h1>emsc gap — {}</h1><p>{}</p>", esc(&r.vehicle), esc(&r.verdict));
-    let _ = write!(s, "<h2>Traces (measured black, before red, after blue)</h2>");
-    for t in &r.traces {
-        let all = t.measured.iter().chain(&t.before).chain(&t.after);
-        let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
-        let _ = write!(
-            s,
-            "<h3>{} — {}</h3><svg width=\"960\" height=\"160\" viewBox=\"0 0 960 160\">",
-            esc(&t.run),
-            esc(&t.channel)
-        );
-        s += &polyline(&t.measured, t.dt_s, 0.0, 960.0, 160.0, lo, hi, "black");
-        s += &polyline(&t.before, t.dt_s, 0.0, 960.0, 160.0, lo, hi, "red");
-        s += &polyline(&t.after, t.dt_s, 0.0, 960.0, 160.0, lo, hi, "blue");
-        s += "</svg>";
-    }
-    // Heat map over speed × wheel power.
     let _ = write!(
         s,
-        "<h2>Residual share by speed × wheel power (target runs, {})</h2>",
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>emsc gap: {}</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} pre{{background:#f4f4f4;padding:8px;white-space:pre-wrap}}</style></head><body>",
+        esc(&r.vehicle)
+    );
+    let _ = write!(s, "<h1>emsc gap — {}</h1><p>{}</p>", esc(&r.vehicle), esc(&r.verdict));
+    s += "<h2>Traces: measured (black), model before (red) and after (blue) the chosen effects</h2>";
+    for t in &r.traces {
+        let _ = write!(s, "<h3>{} — {}</h3>", esc(&t.run), esc(&t.channel));
+        svg(&mut s, |o| trace(t, o));
+    }
+    let _ = write!(
+        s,
+        "<h2>Where: share of the {} residual by speed × wheel power (target runs; red = the model reads low, blue = high)</h2>",
         esc(&r.primary_channel)
     );
     let cells: Vec<_> = r
         .r#where
         .iter()
         .filter(|w| w.channel == r.primary_channel && w.dimension == "speed_x_wheel_power")
+        .filter_map(|w| {
+            let (i, j) = cell_of(&w.bin)?;
+            Some((
+                i,
+                j,
+                w.share_of_error,
+                format!(
+                    "{:+.0} % (t {:.0} %)",
+                    w.share_of_error * 100.0,
+                    w.share_of_time * 100.0
+                ),
+            ))
+        })
         .collect();
-    let mx = cells.iter().map(|c| c.share_of_error.abs()).fold(1e-9, f64::max);
-    let _ = write!(s, "<svg width=\"960\" height=\"{}\">", 22 * cells.len() + 10);
-    for (i, c) in cells.iter().enumerate() {
-        let a = (c.share_of_error.abs() / mx).min(1.0);
-        let col = if c.share_of_error >= 0.0 {
-            format!("rgba(200,0,0,{a:.2})")
-        } else {
-            format!("rgba(0,0,200,{a:.2})")
-        };
-        let _ = write!(s, "<rect x=\"300\" y=\"{}\" width=\"{:.0}\" height=\"18\" fill=\"{col}\"/><text x=\"0\" y=\"{}\" font-size=\"12\">{} ({:+.1} %, time {:.1} %)</text>", 22 * i, 600.0 * a, 22 * i + 13, esc(&c.bin), c.share_of_error * 100.0, c.share_of_time * 100.0);
+    svg(&mut s, |o| heat_map(&cells, true, o));
+    if let Some(d) = &r.decisions {
+        let _ = write!(
+            s,
+            "<h2>Where the engine decisions differ: disagreement rate per cell (car on {:.0} %, model on {:.0} % of the time)</h2>",
+            d.car_on_share * 100.0,
+            d.model_on_share * 100.0
+        );
+        let cells: Vec<_> = d
+            .shares
+            .iter()
+            .filter(|w| w.dimension == "speed_x_wheel_power")
+            .filter_map(|w| {
+                let (i, j) = cell_of(&w.bin)?;
+                Some((
+                    i,
+                    j,
+                    w.disagreement_rate,
+                    format!("{:.0} % of the bin", w.disagreement_rate * 100.0),
+                ))
+            })
+            .collect();
+        svg(&mut s, |o| heat_map(&cells, false, o));
     }
-    s += "</svg>";
-    // Before / after bars per run.
-    let _ = write!(s, "<h2>Energy error per run, before (red) and after (blue)</h2>");
-    let runs: Vec<_> = r
+    s += "<h2>Energy error per run, before (red) and after (blue)</h2>";
+    let rows: Vec<_> = r
         .gap
         .target
         .before
@@ -81,40 +287,20 @@ pub fn page(r: &Report) -> String {
         .iter()
         .zip(&r.gap.target.after.per_run)
         .chain(r.gap.holdout.before.per_run.iter().zip(&r.gap.holdout.after.per_run))
+        .map(|(b, a)| (b.run.clone(), b.rel_error, a.rel_error))
         .collect();
-    let mxe = runs
-        .iter()
-        .map(|(b, a)| b.rel_error.unwrap_or(0.0).abs().max(a.rel_error.unwrap_or(0.0).abs()))
-        .fold(1e-9, f64::max);
-    let _ = write!(s, "<svg width=\"960\" height=\"{}\">", 20 * runs.len() + 10);
-    for (i, (b, a)) in runs.iter().enumerate() {
-        let y = 20 * i;
-        let bar = |e: f64, dy: usize, c: &str| {
-            let w = 300.0 * e.abs() / mxe;
-            let x = if e >= 0.0 { 600.0 } else { 600.0 - w };
-            format!(
-                "<rect x=\"{x:.0}\" y=\"{}\" width=\"{w:.0}\" height=\"8\" fill=\"{c}\"/>",
-                y + dy
-            )
-        };
-        let _ = write!(
-            s,
-            "<text x=\"0\" y=\"{}\" font-size=\"11\">{} {} → {}</text>{}{}",
-            y + 12,
-            esc(&b.run),
-            pct_or_na(b.rel_error),
-            pct_or_na(a.rel_error),
-            bar(b.rel_error.unwrap_or(0.0), 0, "red"),
-            bar(a.rel_error.unwrap_or(0.0), 9, "blue")
-        );
-    }
-    s += "<line x1=\"600\" y1=\"0\" x2=\"600\" y2=\"100%\" stroke=\"black\"/></svg>";
+    svg(&mut s, |o| error_bars(&rows, o));
     let _ = writeln!(s, "<h2>Summary</h2><pre>{}</pre></body></html>", esc(&r.to_text()));
     s
 }
 
-/// `+1.2 %`, or `n/a` for a run without a relative error.
-fn pct_or_na(e: Option<f64>) -> String {
-    e.map(|e| format!("{:+.1} %", e * 100.0))
-        .unwrap_or_else(|| "n/a".to_string())
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn where_bins_map_to_cells_in_order() {
+        assert_eq!(super::cell_of("0-20 km/h × <-20 kW"), Some((0, 0)));
+        assert_eq!(super::cell_of("100-120 km/h × 10..30 kW"), Some((5, 3)));
+        assert_eq!(super::cell_of("140-160 km/h × >30 kW"), Some((7, 4)));
+        assert_eq!(super::cell_of("nonsense"), None);
+    }
 }
