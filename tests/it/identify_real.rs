@@ -265,6 +265,9 @@ fn gap_decision_channel_on_co2mpas() {
             assert_eq!(st.named, st.score > 0.03 && st.score > best_physical);
             assert!(!st.values.is_empty());
         }
+        // The HTML report draws every plot (traces, both heat maps, the bars).
+        let page = emsc::gap::html::page(&r);
+        assert!(page.matches("<svg").count() >= 4 && !page.contains("plot failed"));
         let d = r
             .decisions
             .expect("a hybrid with logged engine speed has a decision channel");
