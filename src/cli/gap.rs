@@ -124,6 +124,9 @@ pub fn load_runs(paths: &[PathBuf], map: &columns::ColumnMap, dt: f64) -> miette
     for (f, (a, b)) in windows {
         runs.push(import::import(&f, map, dt)?.window(a, b)?);
     }
+    for w in runs.iter().flat_map(|r| &r.warnings) {
+        eprintln!("warning: {w}");
+    }
     Ok(runs)
 }
 

@@ -158,6 +158,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
                 run: r.name.clone(),
                 offset_s: r.offset_s,
                 duration_s: r.n as f64 * r.dt_s,
+                warnings: r.warnings.clone(),
             })
             .collect(),
         known_input: cfg.known_aux && inp.target.iter().any(|r| r.has(Channel::AuxPower)),

@@ -136,6 +136,8 @@ pub struct ImportInfo {
     pub run: String,
     pub offset_s: f64,
     pub duration_s: f64,
+    /// Implausible values found on import.
+    pub warnings: Vec<String>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -247,6 +249,13 @@ impl Report {
                 "  left out of the means (no measured energy, so no relative error): {}",
                 excluded.join(", ")
             );
+        }
+        let warned: Vec<&String> = self.import.iter().flat_map(|i| &i.warnings).collect();
+        if !warned.is_empty() {
+            let _ = writeln!(s, "\nimplausible values on import (check the column map's units):");
+            for w in warned {
+                let _ = writeln!(s, "  {w}");
+            }
         }
         let _ = writeln!(
             s,

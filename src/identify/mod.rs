@@ -371,7 +371,12 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
             }
         })
         .collect();
-    let mut assumptions: Vec<String> = Vec::new();
+    let mut assumptions: Vec<String> = input
+        .fit
+        .iter()
+        .chain(input.holdout)
+        .flat_map(|r| r.warnings.iter().map(|w| format!("implausible: {w}")))
+        .collect();
     for l in fit_logs.iter().chain(&hold_logs) {
         for a in &l.assumed {
             let s = format!("{}: {a}", l.name);

@@ -29,6 +29,8 @@ pub struct Run {
     pub blocks: Vec<usize>,
     /// Channels known only as totals per block (their steps are a spread).
     pub coarse: Vec<Channel>,
+    /// Implausible values found on import (`plausibility`), one per channel.
+    pub warnings: Vec<String>,
 }
 
 impl Run {
@@ -120,6 +122,7 @@ impl Run {
                 .collect(),
             blocks,
             coarse: self.coarse.clone(),
+            warnings: self.warnings.clone(),
         })
     }
     /// The run on a grid `k` times coarser: each channel the mean of `k`
@@ -150,6 +153,7 @@ impl Run {
             key_off: self.key_off.clone(),
             blocks: self.blocks.iter().map(|b| b / k).filter(|&b| b < n).collect(),
             coarse: self.coarse.clone(),
+            warnings: self.warnings.clone(),
         }
     }
 
@@ -159,6 +163,56 @@ impl Run {
             .map(|v| v.iter().sum::<f64>() / v.len().max(1) as f64)
             .unwrap_or(f64::NAN)
     }
+}
+
+/// Plausible bounds of each channel in SI (outside: a warning on import),
+/// with the display unit and its factor from SI.
+fn plausible(c: Channel) -> Option<(f64, f64, &'static str, f64)> {
+    Some(match c {
+        Channel::Speed => (0.0, 300.0 / 3.6, "km/h", 3.6),
+        Channel::FuelRate => (0.0, 15.0, "g/s", 1.0), // ≈ 70 l/h of gasoline
+        Channel::Co2Rate => (0.0, 50.0, "g/s", 1.0),
+        Channel::BatteryCurrent => (-2000.0, 2000.0, "A", 1.0),
+        Channel::BatteryVoltage => (0.0, 1000.0, "V", 1.0),
+        Channel::BatteryPower => (-500e3, 500e3, "kW", 1e-3),
+        Channel::Soc => (0.0, 1.0, "%", 100.0),
+        Channel::EngineSpeed => (
+            0.0,
+            10000.0 * std::f64::consts::PI / 30.0,
+            "rpm",
+            30.0 / std::f64::consts::PI,
+        ),
+        Channel::CoolantTemp | Channel::BatteryTemp | Channel::CabinTemp => (-50.0, 150.0, "°C", 1.0),
+        Channel::AmbientTemp => (-50.0, 60.0, "°C", 1.0),
+        _ => return None,
+    })
+}
+
+/// One warning per channel with a value outside its plausible bounds: the
+/// run, the channel, the first such time and value, and how many steps.
+fn plausibility(run: &Run) -> Vec<String> {
+    let mut out = Vec::new();
+    for (c, v) in &run.channels {
+        let Some((lo, hi, unit, k)) = plausible(*c) else {
+            continue;
+        };
+        let bad: Vec<usize> = (0..v.len()).filter(|&i| v[i] < lo || v[i] > hi).collect();
+        if let Some(&i) = bad.first() {
+            out.push(format!(
+                "run `{}`: `{}` reads {:.1} {unit} at {:.1} s, outside the plausible {:.0}..{:.0} {unit} ({} step{} out of {})",
+                run.name,
+                c.name(),
+                v[i] * k,
+                i as f64 * run.dt_s,
+                lo * k,
+                hi * k,
+                bad.len(),
+                if bad.len() == 1 { "" } else { "s" },
+                v.len()
+            ));
+        }
+    }
+    out
 }
 
 /// The run name of a path: its file stem without `.csv`/`.gz`.
@@ -326,6 +380,7 @@ pub fn import_text(name: &str, file: &str, text: &str, map: &ColumnMap, dt_s: f6
             .collect(),
         blocks: Vec::new(),
         coarse: Vec::new(),
+        warnings: Vec::new(),
     };
     // Battery power from current × voltage when it is not logged itself.
     if !run.has(Channel::BatteryPower) {
@@ -357,6 +412,7 @@ pub fn import_text(name: &str, file: &str, text: &str, map: &ColumnMap, dt_s: f6
         run.coarse.push(p.channel);
         run.blocks = starts;
     }
+    run.warnings = plausibility(&run);
     Ok(run)
 }
 

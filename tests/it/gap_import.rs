@@ -203,3 +203,37 @@ fn a_volume_flow_without_a_density_and_an_unknown_unit_are_refused() {
     let e = import_unit("fuel_rate", "gal/h", "", 1.0).unwrap_err();
     assert!(e.contains("`gal/h`") && e.contains("l/h"), "{e}");
 }
+
+/// Implausible values are reported on import with the run, the channel,
+/// the first time and value, and how many steps; plausible ones are not.
+#[test]
+fn implausible_values_are_warned_about() {
+    let map = columns::parse(
+        "p.ron",
+        r#"(dataset: "p", time: (column: "t", unit: "s"), align_max_lag_s: 0.0, channels: [
+            (channel: speed, column: "v", unit: "km/h"),
+            (channel: battery_current, column: "i", unit: "A"),
+            (channel: fuel_rate, column: "f", unit: "l/h", density_g_per_cm3: 0.745),
+        ])"#,
+    )
+    .unwrap();
+    let mut csv = String::from("t,v,i,f\n");
+    for k in 0..=20 {
+        let v = if k == 7 { 420.0 } else { 50.0 };
+        let i = if k >= 12 { 2600.0 } else { 40.0 };
+        csv += &format!("{k},{v},{i},5\n");
+    }
+    let run = import_text("r", "r.csv", &csv, &map, 1.0).unwrap();
+    let w = run.warnings.join("\n");
+    assert_eq!(run.warnings.len(), 2, "{w}");
+    assert!(
+        w.contains("`speed` reads 420.0 km/h at 7.0 s") && w.contains("(1 step out of 21)"),
+        "{w}"
+    );
+    assert!(
+        w.contains("`battery_current` reads 2600.0 A at 12.0 s") && w.contains("(9 steps out of 21)"),
+        "{w}"
+    );
+    // 5 l/h of fuel is plausible.
+    assert!(!w.contains("fuel_rate"));
+}

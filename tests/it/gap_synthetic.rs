@@ -167,6 +167,7 @@ fn synth(
         key_off: Vec::new(),
         blocks: Vec::new(),
         coarse: Vec::new(),
+        warnings: Vec::new(),
     };
     let sim = replay(spec, &seed_run, make, &rs.fx).unwrap();
     let mut rng = Rng(seed);
