@@ -152,12 +152,14 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         import: inp
             .base
             .iter()
-            .chain(&inp.target)
-            .chain(&inp.holdout)
-            .map(|r| ImportInfo {
+            .map(|r| (r, None))
+            .chain(inp.target.iter().zip(&sims_t).map(|(r, s)| (r, Some(s))))
+            .chain(inp.holdout.iter().zip(&sims_h).map(|(r, s)| (r, Some(s))))
+            .map(|(r, sim)| ImportInfo {
                 run: r.name.clone(),
                 offset_s: r.offset_s,
                 duration_s: r.n as f64 * r.dt_s,
+                follow: sim.and_then(|s| super::follow::check(r, s)),
                 warnings: r.warnings.clone(),
             })
             .collect(),

@@ -19,6 +19,7 @@ pub mod effects;
 mod energy;
 pub mod error;
 pub mod fit;
+pub mod follow;
 mod holdout;
 pub mod html;
 mod refine;

@@ -136,6 +136,9 @@ pub struct ImportInfo {
     pub run: String,
     pub offset_s: f64,
     pub duration_s: f64,
+    /// How well the base model's replay followed the logged speed (target
+    /// and holdout runs; `None` for base runs).
+    pub follow: Option<super::follow::Follow>,
     /// Implausible values found on import.
     pub warnings: Vec<String>,
 }
@@ -249,6 +252,28 @@ impl Report {
                 "  left out of the means (no measured energy, so no relative error): {}",
                 excluded.join(", ")
             );
+        }
+        let lost: Vec<String> = self
+            .import
+            .iter()
+            .filter_map(|i| i.follow.as_ref().filter(|f| !f.followed).map(|f| (i, f)))
+            .map(|(i, f)| {
+                format!(
+                    "  {}: speed error up to {:.1} km/h, distance {:+.1} %",
+                    i.run, f.max_speed_error_kmh, f.distance_error_pct
+                )
+            })
+            .collect();
+        if !lost.is_empty() {
+            let _ = writeln!(
+                s,
+                "\nruns the model did not follow (> {} km/h or > {} % distance; their figures are not comparable):",
+                super::follow::MAX_SPEED_ERROR_KMH,
+                super::follow::MAX_DISTANCE_ERROR_PCT
+            );
+            for l in lost {
+                let _ = writeln!(s, "{l}");
+            }
         }
         let warned: Vec<&String> = self.import.iter().flat_map(|i| &i.warnings).collect();
         if !warned.is_empty() {

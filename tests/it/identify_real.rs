@@ -265,6 +265,10 @@ fn gap_decision_channel_on_co2mpas() {
             assert_eq!(st.named, st.score > 0.03 && st.score > best_physical);
             assert!(!st.values.is_empty());
         }
+        // The replay followed the logged speed (the follow check of the target run).
+        let follow: Vec<_> = r.import.iter().filter_map(|i| i.follow.as_ref()).collect();
+        assert_eq!(follow.len(), 1);
+        assert!(follow[0].followed && follow[0].max_speed_error_kmh < 5.0, "{follow:?}");
         // The HTML report draws every plot (traces, both heat maps, the bars).
         let page = emsc::gap::html::page(&r);
         assert!(page.matches("<svg").count() >= 4 && !page.contains("plot failed"));
