@@ -166,39 +166,60 @@ pub fn replay_runs(setup: &Setup, runs: &[Run]) -> Result<(Vec<(String, Agreemen
         return Err(IdentifyError::NoRuns);
     }
     let logs = logs(setup, runs)?;
-    let mut vm = setup.controller();
-    let mut pooled = Tally::default();
-    let mut out = Vec::new();
-    for l in &logs {
-        let mut d = Decisions::with_capacity(l.n());
-        replay(&mut vm, &setup.plant, l, &mut d);
-        let mut t = Tally::default();
-        t.add(l, &d, None);
-        pooled.add(l, &d, None);
-        out.push((l.name.clone(), t.finish()));
-    }
-    Ok((out, pooled.finish()))
+    let decisions = replay_logs(&mut setup.controller(), &setup.plant, &logs);
+    let (pooled, each) = tally(&logs, &decisions, &vec![None; logs.len()]);
+    Ok((logs.iter().map(|l| l.name.clone()).zip(each).collect(), pooled))
 }
 
-fn agreement_at(
-    pb: &Problem,
-    x: &[f64],
-    masks: &[Option<Vec<bool>>],
-) -> Result<(Agreement, Vec<Agreement>), IdentifyError> {
+/// Every log replayed through `vm`.
+fn replay_logs(vm: &mut crate::vm::Vm, plant: &crate::sim::Plant, logs: &[LogRun]) -> Vec<Decisions> {
+    logs.iter()
+        .map(|l| {
+            let mut d = Decisions::with_capacity(l.n());
+            replay(vm, plant, l, &mut d);
+            d
+        })
+        .collect()
+}
+
+/// The replays of `pb`'s runs at the free values `x`.
+fn decisions_at(pb: &Problem, x: &[f64]) -> Result<Vec<Decisions>, IdentifyError> {
     let mut vm = pb.vm_at(x).ok_or_else(|| IdentifyError::Prior {
         reason: "the values judged do not compile".into(),
     })?;
+    Ok(replay_logs(&mut vm, pb.plant, pb.runs))
+}
+
+/// Pooled and per-run agreement of the replays `d` on the steps `masks` count.
+fn tally(logs: &[LogRun], d: &[Decisions], masks: &[Option<Vec<bool>>]) -> (Agreement, Vec<Agreement>) {
     let mut pooled = Tally::default();
     let mut each = Vec::new();
-    for (l, m) in pb.runs.iter().zip(masks) {
-        let mut d = Decisions::with_capacity(l.n());
-        replay(&mut vm, pb.plant, l, &mut d);
+    for ((l, d), m) in logs.iter().zip(d).zip(masks) {
         let mut t = Tally::default();
-        t.add(l, &d, m.as_deref());
-        pooled.add(l, &d, m.as_deref());
+        t.add(l, d, m.as_deref());
+        pooled.add(l, d, m.as_deref());
         each.push(t.finish());
     }
-    Ok((pooled.finish(), each))
+    (pooled.finish(), each)
+}
+
+/// One report row per run, before and after.
+fn run_reports(
+    logs: &[LogRun],
+    prior: Vec<Agreement>,
+    identified: Vec<Agreement>,
+    set: &'static str,
+    suffix: &str,
+) -> Vec<RunReport> {
+    logs.iter()
+        .zip(prior.into_iter().zip(identified))
+        .map(|(l, (p, i))| RunReport {
+            name: format!("{}{suffix}", l.name),
+            set,
+            prior: p,
+            identified: i,
+        })
+        .collect()
 }
 
 /// Per step of `l`: inside one of `windows` (s)?
@@ -277,45 +298,35 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
     );
     let found = search::search(&pb);
     let prior_x: Vec<f64> = free.iter().map(|f| f.prior).collect();
-    let (fit_prior, fit_prior_each) = agreement_at(&pb, &prior_x, &masks)?;
-    let (fit_identified, fit_each) = agreement_at(&pb, &found.x, &masks)?;
+    // Each point replayed once; the fit, the held-out parts and the
+    // pictures are tallies of the same replays.
+    let (fit_d_prior, fit_d) = (decisions_at(&pb, &prior_x)?, decisions_at(&pb, &found.x)?);
+    let (fit_prior, fit_prior_each) = tally(&fit_logs, &fit_d_prior, &masks);
+    let (fit_identified, fit_each) = tally(&fit_logs, &fit_d, &masks);
     let tree = baseline::Tree::fit(&fit_logs, &masks);
     let mut base_line = Baseline {
         fit: tree.agreement(&fit_logs, &masks),
         holdout: None,
         held_windows: None,
     };
-    let mut runs: Vec<RunReport> = fit_logs
-        .iter()
-        .zip(fit_prior_each.into_iter().zip(fit_each))
-        .map(|(l, (p, i))| RunReport {
-            name: l.name.clone(),
-            set: "fit",
-            prior: p,
-            identified: i,
-        })
-        .collect();
+    let mut runs = run_reports(&fit_logs, fit_prior_each, fit_each, "fit", "");
     let (mut held_windows_prior, mut held_windows_identified) = (None, None);
     if held.iter().any(|h| h.is_some()) {
-        let inside: Vec<Option<Vec<bool>>> = held.iter().map(|h| Some(h.clone().unwrap_or_default())).collect();
-        let (p, pe) = agreement_at(&pb, &prior_x, &inside)?;
-        let (i, ie) = agreement_at(&pb, &found.x, &inside)?;
-        runs.extend(
-            fit_logs
-                .iter()
-                .zip(pe.into_iter().zip(ie))
-                .map(|(l, (p, i))| RunReport {
-                    name: format!("{} (held-out part)", l.name),
-                    set: "holdout",
-                    prior: p,
-                    identified: i,
-                }),
-        );
+        // Judged: the held-out steps (a run with none held has none judged).
+        let inside: Vec<Option<Vec<bool>>> = held
+            .iter()
+            .zip(&fit_logs)
+            .map(|(h, l)| Some(h.clone().unwrap_or_else(|| vec![false; l.n()])))
+            .collect();
+        let (p, pe) = tally(&fit_logs, &fit_d_prior, &inside);
+        let (i, ie) = tally(&fit_logs, &fit_d, &inside);
+        runs.extend(run_reports(&fit_logs, pe, ie, "holdout", " (held-out part)"));
         base_line.held_windows = Some(tree.agreement(&fit_logs, &inside));
         held_windows_prior = Some(p);
         held_windows_identified = Some(i);
     }
     let (mut holdout_prior, mut holdout_identified) = (None, None);
+    let mut hold_d = Vec::new();
     if !hold_logs.is_empty() {
         let all = vec![None; hold_logs.len()];
         let hp = Problem::new(
@@ -329,19 +340,10 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
             &hold_logs,
             all.clone(),
         );
-        let (p, pe) = agreement_at(&hp, &prior_x, &all)?;
-        let (i, ie) = agreement_at(&hp, &found.x, &all)?;
-        runs.extend(
-            hold_logs
-                .iter()
-                .zip(pe.into_iter().zip(ie))
-                .map(|(l, (p, i))| RunReport {
-                    name: l.name.clone(),
-                    set: "holdout",
-                    prior: p,
-                    identified: i,
-                }),
-        );
+        hold_d = decisions_at(&hp, &found.x)?;
+        let (p, pe) = tally(&hold_logs, &decisions_at(&hp, &prior_x)?, &all);
+        let (i, ie) = tally(&hold_logs, &hold_d, &all);
+        runs.extend(run_reports(&hold_logs, pe, ie, "holdout", ""));
         base_line.holdout = Some(tree.agreement(&hold_logs, &all));
         holdout_prior = Some(p);
         holdout_identified = Some(i);
@@ -433,14 +435,9 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
     }
     let text = emit::rewrite(&setup.strategy.text, &setup.compiled.ast, &free, &found.x, &block);
     let mut pics = pictures::Pictures::default();
-    if let Some(mut vm) = pb.vm_at(&found.x) {
-        for (logs, set) in [(&fit_logs, "fit"), (&hold_logs, "holdout")] {
-            for l in logs.iter() {
-                let mut d = Decisions::with_capacity(l.n());
-                replay(&mut vm, &setup.plant, l, &mut d);
-                pics.runs.push(pictures::samples(l, &d, set));
-            }
-        }
+    for (logs, d, set) in [(&fit_logs, &fit_d, "fit"), (&hold_logs, &hold_d, "holdout")] {
+        pics.runs
+            .extend(logs.iter().zip(d.iter()).map(|(l, d)| pictures::samples(l, d, set)));
     }
     let identified: Vec<bool> = found.roles.iter().map(|r| *r != Role::Unidentified).collect();
     (pics.tables, pics.params) = pictures::calibration(program, &free, &found.x, &identified);
