@@ -16,6 +16,7 @@ pub mod lint;
 pub mod lower;
 pub mod measured;
 pub mod physics;
+pub mod plot;
 pub mod sema;
 pub mod setup;
 pub mod sim;

@@ -4,30 +4,11 @@
 //! the energy error per run before and after.
 
 use super::report::{Report, TracePlot};
+use crate::plot::{err, esc, legend, range, svg, Res};
 use plotters::prelude::*;
 use std::fmt::Write;
 
 const W: u32 = 960;
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
-}
-
-type Res = Result<(), String>;
-
-fn err<E: std::fmt::Debug>(e: E) -> String {
-    format!("{e:?}")
-}
-
-fn svg(out: &mut String, f: impl FnOnce(&mut String) -> Res) {
-    let mut s = String::new();
-    match f(&mut s) {
-        Ok(()) => out.push_str(&s),
-        Err(e) => {
-            let _ = write!(out, "<p>(plot failed: {})</p>", esc(&e));
-        }
-    }
-}
 
 /// The channel's display unit and the factor from SI.
 fn display_unit(channel: &str) -> (&'static str, f64) {
@@ -36,18 +17,6 @@ fn display_unit(channel: &str) -> (&'static str, f64) {
         "fuel_rate" | "co2_rate" => ("g/s", 1.0),
         _ => ("", 1.0),
     }
-}
-
-fn range(xs: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = xs
-        .filter(|x| x.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
-    if lo >= hi || lo.is_nan() || hi.is_nan() {
-        let c = if lo.is_finite() { lo } else { 0.0 };
-        return (c - 1.0, c + 1.0);
-    }
-    let pad = 0.04 * (hi - lo);
-    (lo - pad, hi + pad)
 }
 
 /// Measured (black), before (red) and after (blue) over time.
@@ -84,11 +53,7 @@ fn trace(t: &TracePlot, out: &mut String) -> Res {
         .label(label)
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], col.stroke_width(2)));
     }
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    legend(&mut c)?;
     root.present().map_err(err)?;
     Ok(())
 }

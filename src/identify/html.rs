@@ -3,30 +3,13 @@
 //! threshold curves, each free table before and after, SOC over time with
 //! the engine state, and the agreement per speed × wheel-power cell.
 
-use super::pictures::{Pictures, RunSamples, TableCurves};
+use super::pictures::{Pictures, RunSamples, Sample, TableCurves};
 use super::{Agreement, Report};
+use crate::plot::{err, esc, legend, range, svg, Chart, Res};
 use plotters::prelude::*;
 use std::fmt::Write;
 
 const W: u32 = 900;
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
-}
-
-fn range(xs: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = xs
-        .filter(|x| x.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
-    if lo >= hi || lo.is_nan() || hi.is_nan() {
-        let c = if lo.is_finite() { lo } else { 0.0 };
-        return (c - 1.0, c + 1.0);
-    }
-    let pad = 0.04 * (hi - lo);
-    (lo - pad, hi + pad)
-}
-
-type Res = Result<(), String>;
 
 /// A unit as a label suffix (" km/h"; nothing for a plain number).
 fn unit_suffix(u: &str) -> String {
@@ -35,10 +18,6 @@ fn unit_suffix(u: &str) -> String {
     } else {
         format!(" {u}")
     }
-}
-
-fn err<E: std::fmt::Debug>(e: E) -> String {
-    format!("{e:?}")
 }
 
 const PALETTE: [RGBColor; 6] = [
@@ -50,9 +29,17 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
-/// Engine on/off over (wheel torque request, speed) of the held-out runs
-/// (or the fitting runs without any), with the fitted threshold curves.
-fn decision_plane(p: &Pictures, out: &mut String) -> Res {
+/// Engine on/off of the held-out runs (or the fitting runs without any)
+/// over (`x`, speed), with the replica's disagreements marked; `overlay`
+/// draws the fitted thresholds on the chart (x range and speed top given).
+fn plane(
+    p: &Pictures,
+    out: &mut String,
+    x_desc: &str,
+    x: impl Fn(&Sample) -> f64,
+    x_clamp: (f64, f64),
+    overlay: impl FnOnce(&mut Chart<'_, '_>, (f64, f64), f64) -> Res,
+) -> Res {
     let held: Vec<&RunSamples> = p.runs.iter().filter(|r| r.set == "holdout").collect();
     let runs: Vec<&RunSamples> = if held.is_empty() { p.runs.iter().collect() } else { held };
     let pts: Vec<_> = runs
@@ -60,7 +47,7 @@ fn decision_plane(p: &Pictures, out: &mut String) -> Res {
         .flat_map(|r| r.samples.iter())
         .filter(|s| s.v_kmh > 0.5)
         .collect();
-    let (x0, x1) = range(pts.iter().map(|s| s.trq_nm.clamp(-1500.0, 3500.0)));
+    let (x0, x1) = range(pts.iter().map(|s| x(s).clamp(x_clamp.0, x_clamp.1)));
     let (_, y1) = range(pts.iter().map(|s| s.v_kmh));
     let root = SVGBackend::with_string(out, (W, 480)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
@@ -71,7 +58,7 @@ fn decision_plane(p: &Pictures, out: &mut String) -> Res {
         .build_cartesian_2d(x0..x1, 0.0..y1)
         .map_err(err)?;
     c.configure_mesh()
-        .x_desc("wheel torque request (N·m)")
+        .x_desc(x_desc)
         .y_desc("speed (km/h)")
         .draw()
         .map_err(err)?;
@@ -79,7 +66,7 @@ fn decision_plane(p: &Pictures, out: &mut String) -> Res {
     let off = RGBColor(44, 160, 44);
     c.draw_series(pts.iter().map(|s| {
         let col = if s.log_on { on } else { off };
-        Circle::new((s.trq_nm.clamp(x0, x1), s.v_kmh), 2, col.mix(0.5).filled())
+        Circle::new((x(s).clamp(x0, x1), s.v_kmh), 2, col.mix(0.5).filled())
     }))
     .map_err(err)?
     .label("log: engine on (red) / off (green)")
@@ -87,101 +74,73 @@ fn decision_plane(p: &Pictures, out: &mut String) -> Res {
     c.draw_series(
         pts.iter()
             .filter(|s| s.log_on != s.replica_on)
-            .map(|s| Cross::new((s.trq_nm.clamp(x0, x1), s.v_kmh), 3, BLACK.stroke_width(1))),
+            .map(|s| Cross::new((x(s).clamp(x0, x1), s.v_kmh), 3, BLACK.stroke_width(1))),
     )
     .map_err(err)?
     .label("identified replica disagrees")
     .legend(|(x, y)| Cross::new((x, y), 3, BLACK));
-    // Tables of speed over a torque axis: the threshold curves.
-    let mut k = 0;
-    for t in &p.tables {
-        if t.out_unit != "km/h" || t.axis_units.first().map(|u| u.as_str()) != Some("Nm") {
-            continue;
-        }
-        for (label, line) in curves_over_first(t) {
-            let col = PALETTE[k % PALETTE.len()];
-            k += 1;
-            c.draw_series(LineSeries::new(line, col.stroke_width(2)))
-                .map_err(err)?
-                .label(format!("{} {label} (fitted)", t.name))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], col.stroke_width(2)));
-        }
-    }
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    overlay(&mut c, (x0, x1), y1)?;
+    legend(&mut c)?;
     root.present().map_err(err)?;
     Ok(())
 }
 
-/// Engine on/off over (wheel power request, speed) with the fitted power
-/// thresholds (kW params, vertical) and speed thresholds (km/h params,
-/// horizontal).
-fn power_plane(p: &Pictures, out: &mut String) -> Res {
-    let held: Vec<&RunSamples> = p.runs.iter().filter(|r| r.set == "holdout").collect();
-    let runs: Vec<&RunSamples> = if held.is_empty() { p.runs.iter().collect() } else { held };
-    let pts: Vec<_> = runs
-        .iter()
-        .flat_map(|r| r.samples.iter())
-        .filter(|s| s.v_kmh > 0.5)
-        .collect();
-    let (x0, x1) = range(pts.iter().map(|s| s.p_kw.clamp(-80.0, 120.0)));
-    let (_, y1) = range(pts.iter().map(|s| s.v_kmh));
-    let root = SVGBackend::with_string(out, (W, 480)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let mut c = ChartBuilder::on(&root)
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(55)
-        .build_cartesian_2d(x0..x1, 0.0..y1)
-        .map_err(err)?;
-    c.configure_mesh()
-        .x_desc("wheel power request (kW)")
-        .y_desc("speed (km/h)")
-        .draw()
-        .map_err(err)?;
-    let on = RGBColor(214, 39, 40);
-    let off = RGBColor(44, 160, 44);
-    c.draw_series(pts.iter().map(|s| {
-        let col = if s.log_on { on } else { off };
-        Circle::new((s.p_kw.clamp(x0, x1), s.v_kmh), 2, col.mix(0.5).filled())
-    }))
-    .map_err(err)?;
-    c.draw_series(
-        pts.iter()
-            .filter(|s| s.log_on != s.replica_on)
-            .map(|s| Cross::new((s.p_kw.clamp(x0, x1), s.v_kmh), 3, BLACK.stroke_width(1))),
-    )
-    .map_err(err)?;
-    let lines: Vec<_> = p.params.iter().filter(|q| q.unit == "kW" || q.unit == "km/h").collect();
-    for (k, q) in lines.iter().enumerate() {
-        let col = PALETTE[k % PALETTE.len()];
-        let line = if q.unit == "kW" {
-            vec![(q.fitted, 0.0), (q.fitted, y1)]
-        } else {
-            vec![(x0, q.fitted), (x1, q.fitted)]
-        };
-        c.draw_series(LineSeries::new(line, col.stroke_width(2)))
-            .map_err(err)?
-            .label(format!(
-                "{} = {} {} (fitted)",
-                q.name,
-                super::emit::short(q.fitted),
-                q.unit
-            ))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], col.stroke_width(2)));
-    }
-    if !lines.is_empty() {
-        c.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
-    }
-    root.present().map_err(err)?;
+/// A fitted line of a plot, in the palette's `k`-th colour.
+fn fitted_line(c: &mut Chart<'_, '_>, k: usize, line: Vec<(f64, f64)>, label: String) -> Res {
+    let col = PALETTE[k % PALETTE.len()];
+    c.draw_series(LineSeries::new(line, col.stroke_width(2)))
+        .map_err(err)?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], col.stroke_width(2)));
     Ok(())
+}
+
+/// The plane over wheel torque, with the fitted tables of speed over torque.
+fn decision_plane(p: &Pictures, out: &mut String) -> Res {
+    plane(
+        p,
+        out,
+        "wheel torque request (N·m)",
+        |s| s.trq_nm,
+        (-1500.0, 3500.0),
+        |c, _, _| {
+            let speed_over_torque = p
+                .tables
+                .iter()
+                .filter(|t| t.out_unit == "km/h" && t.axis_units.first().map(|u| u.as_str()) == Some("Nm"));
+            let curves =
+                speed_over_torque.flat_map(|t| curves_over_first(t).into_iter().map(move |(l, line)| (t, l, line)));
+            for (k, (t, label, line)) in curves.enumerate() {
+                fitted_line(c, k, line, format!("{} {label} (fitted)", t.name))?;
+            }
+            Ok(())
+        },
+    )
+}
+
+/// The plane over wheel power, with the fitted power thresholds (kW
+/// params, vertical) and speed thresholds (km/h params, horizontal).
+fn power_plane(p: &Pictures, out: &mut String) -> Res {
+    plane(
+        p,
+        out,
+        "wheel power request (kW)",
+        |s| s.p_kw,
+        (-80.0, 120.0),
+        |c, (x0, x1), y1| {
+            let lines = p.params.iter().filter(|q| q.unit == "kW" || q.unit == "km/h");
+            for (k, q) in lines.enumerate() {
+                let line = if q.unit == "kW" {
+                    vec![(q.fitted, 0.0), (q.fitted, y1)]
+                } else {
+                    vec![(x0, q.fitted), (x1, q.fitted)]
+                };
+                let label = format!("{} = {} {} (fitted)", q.name, super::emit::short(q.fitted), q.unit);
+                fitted_line(c, k, line, label)?;
+            }
+            Ok(())
+        },
+    )
 }
 
 /// A labelled curve of a plot.
@@ -255,11 +214,7 @@ fn table_plot(t: &TableCurves, out: &mut String) -> Res {
         )
         .map_err(err)?;
     }
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    legend(&mut c)?;
     root.present().map_err(err)?;
     Ok(())
 }
@@ -305,11 +260,7 @@ fn soc_plot(r: &RunSamples, lines: &[(String, f64)], out: &mut String) -> Res {
             .label(format!("{name} (fitted)"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], col.stroke_width(2)));
     }
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    legend(&mut c)?;
     root.present().map_err(err)?;
     Ok(())
 }
@@ -371,16 +322,6 @@ fn heat_map(a: &Agreement, out: &mut String) -> Res {
     }
     root.present().map_err(err)?;
     Ok(())
-}
-
-fn svg(out: &mut String, f: impl FnOnce(&mut String) -> Res) {
-    let mut s = String::new();
-    match f(&mut s) {
-        Ok(()) => out.push_str(&s),
-        Err(e) => {
-            let _ = write!(out, "<p>(plot failed: {})</p>", esc(&e));
-        }
-    }
 }
 
 fn agreement_row(out: &mut String, label: &str, a: &Agreement, tree: Option<f64>) {

@@ -38,10 +38,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ),
     // Measured runs: column maps and the import of logs.
     ("measured", &[]),
+    // The reports' shared plot helpers.
+    ("plot", &[]),
     (
         "gap",
         &[
-            "identify", "measured", "setup", "sim", "vehicle", "cycle", "physics", "diag", "units", "hcu",
+            "identify", "measured", "plot", "setup", "sim", "vehicle", "cycle", "physics", "diag", "units", "hcu",
         ],
     ),
     // Strategy identification: the compiled program (its free values and
@@ -49,8 +51,8 @@ const ALLOWED: &[(&str, &[&str])] = &[
     (
         "identify",
         &[
-            "measured", "setup", "compile", "vm", "sema", "syntax", "sim", "vehicle", "cycle", "physics", "diag",
-            "units", "hcu",
+            "measured", "plot", "setup", "compile", "vm", "sema", "syntax", "sim", "vehicle", "cycle", "physics",
+            "diag", "units", "hcu",
         ],
     ),
 ];
