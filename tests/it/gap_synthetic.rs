@@ -15,22 +15,8 @@ use emsc::vehicle::VehicleSpec;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-/// Seeded normal noise (splitmix64 + Box-Muller).
-struct Rng(u64);
-impl Rng {
-    fn u(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn n(&mut self) -> f64 {
-        let (a, b) = (self.u(), self.u());
-        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
-    }
-}
+// Seeded normal noise: the generator of the identification round trips.
+use crate::identify_truth::Rng;
 
 /// One synthetic run: what is driven and the true effects.
 #[derive(Clone)]

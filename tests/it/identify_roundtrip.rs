@@ -247,24 +247,7 @@ fn v2_round_trip() {
     assert!(hi.starts.median_abs_s.unwrap() <= 1.0 && hi.stops.median_abs_s.unwrap() <= 1.0);
     let aim = value(r, "soc_aim");
     assert!((aim / 12.0 - 1.0).abs() <= 0.05, "soc_aim {aim}");
-    for s in &hold {
-        let (a, b, p) = (
-            co2_for(stem, &found.text, s),
-            co2_for(stem, &truth, s),
-            co2_for(stem, &marked, s),
-        );
-        eprintln!(
-            "{stem} {}: CO2 {:+.2} % (prior {:+.2} %)",
-            s.name,
-            100.0 * (a / b - 1.0),
-            100.0 * (p / b - 1.0)
-        );
-        assert!(
-            (a / b - 1.0).abs() <= 0.01,
-            "{}: CO2 {a:.1} g against the truth's {b:.1} g",
-            s.name
-        );
-    }
+    co2_within_1_pct(stem, &found.text, &truth, &marked, &hold);
 }
 
 /// V1 (P0 mild hybrid): the engine runs throughout these cycles, so the
@@ -345,11 +328,17 @@ fn v1_round_trip() {
     let found = round_trip(stem, &marked, &truth, &fit, &hold);
     let boost = found.report.values.iter().find(|v| v.name == "pedal_boost").unwrap();
     assert_eq!((boost.role, boost.fitted), (Role::Unidentified, boost.prior));
-    for s in &hold {
+    co2_within_1_pct(stem, &found.text, &truth, &marked, &hold);
+}
+
+/// Closed-loop CO2 of the identified strategy within 1 % of the truth's on
+/// every held-out run (the prior's figure printed beside it).
+fn co2_within_1_pct(stem: &str, identified: &str, truth: &str, prior: &str, hold: &[Spec]) {
+    for s in hold {
         let (a, b, p) = (
-            co2_for(stem, &found.text, s),
-            co2_for(stem, &truth, s),
-            co2_for(stem, &marked, s),
+            co2_for(stem, identified, s),
+            co2_for(stem, truth, s),
+            co2_for(stem, prior, s),
         );
         eprintln!(
             "{stem} {}: CO2 {:+.2} % (prior {:+.2} %)",

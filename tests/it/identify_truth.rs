@@ -14,9 +14,9 @@ pub const DT_TRUTH: f64 = 0.1;
 pub const DT_FIT: f64 = 0.5;
 
 /// Seeded normal noise (splitmix64 + Box-Muller).
-pub struct Rng(u64);
+pub struct Rng(pub u64);
 impl Rng {
-    fn u(&mut self) -> f64 {
+    pub fn u(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -24,7 +24,7 @@ impl Rng {
         z ^= z >> 31;
         ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     }
-    fn n(&mut self) -> f64 {
+    pub fn n(&mut self) -> f64 {
         let (a, b) = (self.u(), self.u());
         (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
     }
