@@ -30,6 +30,8 @@ enum Command {
     Gap(cli::gap::GapArgs),
     /// Identify a strategy's free calibration (`fit`) from measured runs.
     Identify(cli::identify::IdentifyArgs),
+    /// Write a vehicle file's generated maps, or check a vehicle file.
+    Vehicle(cli::vehicle::VehicleArgs),
 }
 
 fn main() -> ExitCode {
@@ -41,5 +43,6 @@ fn main() -> ExitCode {
         Command::Run(a) => cli::run::main(a),
         Command::Gap(a) => cli::gap::main(a),
         Command::Identify(a) => cli::identify::main(a),
+        Command::Vehicle(a) => cli::vehicle::main(a),
     }
 }

@@ -1,6 +1,6 @@
 //! `emsc build FILE [--vehicle V] [--emit ast|ir|bc] [--dt S]`: print a compiler stage.
 
-use super::vehicle;
+use super::files;
 use emsc::diag::render_plain;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,7 +28,7 @@ enum Emit {
 }
 
 pub fn main(a: BuildArgs) -> ExitCode {
-    let src = match vehicle::read_source(&a.file) {
+    let src = match files::read_source(&a.file) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("{e:?}");
@@ -36,7 +36,7 @@ pub fn main(a: BuildArgs) -> ExitCode {
         }
     };
     let veh = match &a.vehicle {
-        Some(p) => match vehicle::load(p) {
+        Some(p) => match files::load(p) {
             Ok(v) => Some(v),
             Err(e) => {
                 eprintln!("{e:?}");

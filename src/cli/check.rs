@@ -1,7 +1,7 @@
 //! `emsc check FILE… [--vehicle V] [--format text|json] [--deny-warnings]`
 //! Exit status: 0 clean (or warnings only), 1 warnings with `--deny-warnings`, 2 errors.
 
-use super::vehicle;
+use super::files;
 use emsc::diag::{render_plain, to_json, Severity};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -37,7 +37,7 @@ enum Format {
 
 pub fn main(a: CheckArgs) -> ExitCode {
     let veh = match &a.vehicle {
-        Some(p) => match vehicle::load(p) {
+        Some(p) => match files::load(p) {
             Ok(v) => Some(v),
             Err(e) => {
                 eprintln!("{e:?}");
@@ -50,7 +50,7 @@ pub fn main(a: CheckArgs) -> ExitCode {
     let mut json = Vec::new();
     let width = if std::io::stderr().is_terminal() { 100 } else { 80 };
     for path in &a.files {
-        let src = match vehicle::read_source(path) {
+        let src = match files::read_source(path) {
             Ok(s) => s,
             Err(e) => {
                 eprintln!("{e:?}");

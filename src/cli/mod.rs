@@ -1,6 +1,7 @@
 pub mod build;
 pub mod check;
 pub mod explain;
+pub mod files;
 pub mod gap;
 pub mod identify;
 pub mod run;

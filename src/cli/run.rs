@@ -71,7 +71,7 @@ pub fn main(a: RunArgs) -> ExitCode {
         return report(e);
     }
     let name = a.vehicle.display().to_string();
-    let vehicle = match super::vehicle::load(&a.vehicle) {
+    let vehicle = match super::files::load(&a.vehicle) {
         Ok(v) => v,
         Err(e) => return report(e),
     };

@@ -1,7 +1,7 @@
 //! A vehicle and its strategy, set up through `emsc::setup`, with the
 //! strategy's diagnostics rendered against both files.
 
-use super::vehicle::read_source;
+use super::files::read_source;
 use emsc::diag::render_plain;
 use emsc::setup::{Setup, SetupError, SetupOptions, Vehicle};
 use std::path::Path;
@@ -53,7 +53,7 @@ pub fn setup_at_suited_step(
     strategy_override: Option<&Path>,
     dt: Option<f64>,
 ) -> miette::Result<Setup> {
-    let vehicle = super::vehicle::load(vehicle_path)?;
+    let vehicle = super::files::load(vehicle_path)?;
     let dt = match dt {
         Some(dt) => {
             super::check_step(dt)?;

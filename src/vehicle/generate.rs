@@ -1,9 +1,9 @@
 //! Plausible component maps from rated figures, for the vehicles whose maps
 //! the published facts do not give (docs/vehicles.md §1 and §4). The
-//! reference vehicle files hold the generated tables between
-//! `// BEGIN GENERATED <name>` and `// END GENERATED <name>` markers;
-//! `tests/it/vehicles.rs` checks that they match this generator
-//! (`EMSC_BLESS=1 cargo test --test vehicles` rewrites them).
+//! vehicle files hold the generated tables between
+//! `// BEGIN GENERATED <name>` and `// END GENERATED <name>` markers, made
+//! from the rated figures of their `generate` section by `maps.rs`
+//! (`emsc vehicle maps V.ron`; `tests/it/vehicles.rs` checks the bundled ones).
 //!
 //! * Engine full load: a ramp from idle (turbo lag) to the rated torque
 //!   plateau, then the torque that gives rated power at rated speed, falling
@@ -508,266 +508,6 @@ pub fn battery_blocks(r25_cell_ohm: f64) -> Blocks {
     ]
 }
 
-/// Rated figures of the bundled reference vehicles (docs/vehicles.md §2; the BEV and
-/// the conventional car are typical C-segment figures).
-pub mod reference {
-    use super::*;
-
-    pub const V1_ENGINE: EngineRating = EngineRating {
-        fuel: FuelKind::Diesel,
-        displacement_l: 1.461,
-        idle_rpm: 800.0,
-        max_rpm: 4500.0,
-        rated_power_kw: 81.0,
-        rated_speed_rpm: 4000.0,
-        max_torque_nm: 260.0,
-        max_torque_from_rpm: 1750.0,
-        max_torque_to_rpm: 2500.0,
-        best_bsfc_g_per_kwh: 205.0,
-        turbo: true,
-    };
-    pub const V1_BSG: MotorRating = MotorRating {
-        peak_power_kw: 13.0,
-        peak_torque_nm: 50.0,
-        gen_peak_power_kw: 13.0,
-        gen_peak_torque_nm: 50.0,
-        max_rpm: 18000.0,
-        cont_share: 0.5,
-        peak_eff: 0.90,
-    };
-    pub const V2_ENGINE: EngineRating = EngineRating {
-        fuel: FuelKind::Gasoline,
-        displacement_l: 1.580,
-        idle_rpm: 900.0,
-        max_rpm: 6000.0,
-        rated_power_kw: 77.0,
-        rated_speed_rpm: 5600.0,
-        max_torque_nm: 147.0,
-        max_torque_from_rpm: 4000.0,
-        max_torque_to_rpm: 4000.0,
-        best_bsfc_g_per_kwh: 228.0,
-        turbo: false,
-    };
-    pub const V2_HSG: MotorRating = MotorRating {
-        peak_power_kw: 8.0,
-        peak_torque_nm: 35.3,
-        gen_peak_power_kw: 7.3,
-        gen_peak_torque_nm: 21.4,
-        max_rpm: 18000.0,
-        cont_share: 0.6,
-        peak_eff: 0.93,
-    };
-    pub const V2_P2: MotorRating = MotorRating {
-        peak_power_kw: 44.5,
-        peak_torque_nm: 170.0,
-        gen_peak_power_kw: 44.5,
-        gen_peak_torque_nm: 170.0,
-        max_rpm: 6000.0,
-        cont_share: 0.55,
-        peak_eff: 0.95,
-    };
-    pub const V3_ENGINE: EngineRating = EngineRating {
-        fuel: FuelKind::Diesel,
-        displacement_l: 1.950,
-        idle_rpm: 750.0,
-        max_rpm: 4600.0,
-        rated_power_kw: 143.0,
-        rated_speed_rpm: 3800.0,
-        max_torque_nm: 400.0,
-        max_torque_from_rpm: 1600.0,
-        max_torque_to_rpm: 2800.0,
-        best_bsfc_g_per_kwh: 202.0,
-        turbo: true,
-    };
-    pub const V3_P2: MotorRating = MotorRating {
-        peak_power_kw: 90.0,
-        peak_torque_nm: 440.0,
-        gen_peak_power_kw: 90.0,
-        gen_peak_torque_nm: 440.0,
-        max_rpm: 6000.0,
-        cont_share: 0.5,
-        peak_eff: 0.95,
-    };
-    pub const BEV_MOTOR: MotorRating = MotorRating {
-        peak_power_kw: 110.0,
-        peak_torque_nm: 270.0,
-        gen_peak_power_kw: 110.0,
-        gen_peak_torque_nm: 270.0,
-        max_rpm: 12000.0,
-        cont_share: 0.55,
-        peak_eff: 0.95,
-    };
-    pub const CONV_ENGINE: EngineRating = EngineRating {
-        fuel: FuelKind::Gasoline,
-        displacement_l: 1.498,
-        idle_rpm: 750.0,
-        max_rpm: 6200.0,
-        rated_power_kw: 96.0,
-        rated_speed_rpm: 5500.0,
-        max_torque_nm: 200.0,
-        max_torque_from_rpm: 1500.0,
-        max_torque_to_rpm: 3500.0,
-        best_bsfc_g_per_kwh: 238.0,
-        turbo: true,
-    };
-
-    /// The 2018 Camry's A25A-FKS (vehicles/anl_camry.ron): naturally aspirated.
-    pub const ANL_CAMRY_ENGINE: EngineRating = EngineRating {
-        fuel: FuelKind::Gasoline,
-        displacement_l: 2.487,
-        idle_rpm: 650.0,
-        max_rpm: 6800.0,
-        rated_power_kw: 151.0,
-        rated_speed_rpm: 6600.0,
-        max_torque_nm: 250.0,
-        max_torque_from_rpm: 4400.0,
-        max_torque_to_rpm: 5000.0,
-        best_bsfc_g_per_kwh: 215.0,
-        turbo: false,
-    };
-
-    /// The CO2MPAS demo hybrid's 1.7 l gasoline engine (vehicles/co2mpas_hev.ron):
-    /// naturally aspirated; its power and torque are not in the demo's CSV
-    /// (they live in the xlsx full-load sheet), so these are typical figures
-    /// of a 1.7 l NA engine, marked as such in the vehicle file. The best
-    /// BSFC (205 g/kWh, ≈ 41 % like the best hybrid Atkinson engines) is set
-    /// by the warm phases of the demo's WLTC, whose CO2 needs it.
-    pub const CO2MPAS_ENGINE: EngineRating = EngineRating {
-        fuel: FuelKind::Gasoline,
-        displacement_l: 1.7,
-        idle_rpm: 1000.0,
-        max_rpm: 6300.0,
-        rated_power_kw: 90.0,
-        rated_speed_rpm: 6000.0,
-        max_torque_nm: 160.0,
-        max_torque_from_rpm: 4000.0,
-        max_torque_to_rpm: 4400.0,
-        best_bsfc_g_per_kwh: 205.0,
-        turbo: false,
-    };
-    /// Its P0 belt machine: 7 kW / 21 Nm (CO2MPAS parameters), belt 2.5.
-    pub const CO2MPAS_P0: MotorRating = MotorRating {
-        peak_power_kw: 7.0,
-        peak_torque_nm: 21.0,
-        gen_peak_power_kw: 7.0,
-        gen_peak_torque_nm: 21.0,
-        max_rpm: 16000.0,
-        cont_share: 0.6,
-        peak_eff: 0.92,
-    };
-    /// Its P2 machine: 26 kW / 143 Nm (CO2MPAS parameters), ratio 1.
-    pub const CO2MPAS_P2: MotorRating = MotorRating {
-        peak_power_kw: 26.0,
-        peak_torque_nm: 143.0,
-        gen_peak_power_kw: 26.0,
-        gen_peak_torque_nm: 143.0,
-        max_rpm: 6500.0,
-        cont_share: 0.55,
-        peak_eff: 0.95,
-    };
-
-    /// The 2014 Prius c's 1NZ-FXE (vehicles/prius_c.ron): 1.5 l Atkinson,
-    /// 54 kW at 4800 rpm, 111 N·m at 4000 rpm (Toyota's published figures);
-    /// best BSFC 225 g/kWh is typical of that engine generation (assumed).
-    pub const PRIUS_C_ENGINE: EngineRating = EngineRating {
-        fuel: FuelKind::Gasoline,
-        displacement_l: 1.497,
-        idle_rpm: 1000.0,
-        max_rpm: 4800.0,
-        rated_power_kw: 54.0,
-        rated_speed_rpm: 4800.0,
-        max_torque_nm: 111.0,
-        max_torque_from_rpm: 3600.0,
-        max_torque_to_rpm: 4400.0,
-        best_bsfc_g_per_kwh: 225.0,
-        turbo: false,
-    };
-    /// Its MG1 as a P0 machine (the power split's generator/starter): 15 kW,
-    /// 40 N·m at the machine (assumed: MG1's rating is not published).
-    pub const PRIUS_C_MG1: MotorRating = MotorRating {
-        peak_power_kw: 15.0,
-        peak_torque_nm: 40.0,
-        gen_peak_power_kw: 15.0,
-        gen_peak_torque_nm: 40.0,
-        max_rpm: 10000.0,
-        cont_share: 0.6,
-        peak_eff: 0.93,
-    };
-    /// Its MG2 (45 kW, 169 N·m behind its own reduction) as an equivalent P2
-    /// machine at the single-speed input of ratio 3.3: 45 kW, 400 N·m there,
-    /// so that the wheel torque is of the real one's order (assumed).
-    pub const PRIUS_C_MG2: MotorRating = MotorRating {
-        peak_power_kw: 45.0,
-        peak_torque_nm: 400.0,
-        gen_peak_power_kw: 45.0,
-        gen_peak_torque_nm: 400.0,
-        max_rpm: 6000.0,
-        cont_share: 0.55,
-        peak_eff: 0.95,
-    };
-
-    /// Generated blocks of a reference vehicle file by stem (`v1_p0_mhev`, ...).
-    pub fn blocks(stem: &str) -> Option<Blocks> {
-        let mut b = Blocks::new();
-        match stem {
-            "v1_p0_mhev" => {
-                b.extend(engine_blocks(&V1_ENGINE));
-                b.extend(motor_blocks("p0", &V1_BSG));
-                // R_cell ≈ 14 mΩ constant (docs/vehicles.md §3): no generated map.
-            }
-            "v2_p0p2_phev" => {
-                b.extend(engine_blocks(&V2_ENGINE));
-                b.extend(motor_blocks("p0", &V2_HSG));
-                b.extend(motor_blocks("p2", &V2_P2));
-                b.extend(battery_blocks(1.4e-3));
-            }
-            "v3_p2_phev" => {
-                b.extend(engine_blocks(&V3_ENGINE));
-                b.extend(motor_blocks("p2", &V3_P2));
-                b.extend(battery_blocks(0.9e-3));
-            }
-            "bev_compact" => {
-                b.extend(motor_blocks("p2", &BEV_MOTOR));
-                b.extend(battery_blocks(1.0e-3));
-            }
-            "conv_gasoline" => b.extend(engine_blocks(&CONV_ENGINE)),
-            // No cold map (as anl_camry): the warm-up is what `emsc gap`
-            // finds on the cold WLTC (tests/it/gap_cold_start.rs).
-            "co2mpas_hev" => {
-                b.extend(
-                    engine_blocks(&CO2MPAS_ENGINE)
-                        .into_iter()
-                        .filter(|(n, _)| n != "engine_fuel_map_cold"),
-                );
-                b.extend(motor_blocks("p0", &CO2MPAS_P0));
-                b.extend(motor_blocks("p2", &CO2MPAS_P2));
-                b.extend(battery_blocks(2.0e-3));
-            }
-            // No cold map: the replay reads the logged coolant, nothing burns fuel.
-            "prius_c" => {
-                b.extend(
-                    engine_blocks(&PRIUS_C_ENGINE)
-                        .into_iter()
-                        .filter(|(n, _)| n != "engine_fuel_map_cold"),
-                );
-                b.extend(motor_blocks("p0", &PRIUS_C_MG1));
-                b.extend(motor_blocks("p2", &PRIUS_C_MG2));
-                // 40 units of 3 NiMH cells, ≈ 0.3 Ω for the pack.
-                b.extend(battery_blocks(7.5e-3));
-            }
-            // No cold map: the warm-up is not modelled, it is what `emsc gap`
-            // finds on the cold FTP (tests/it/gap_cold_start.rs).
-            "anl_camry" => b.extend(
-                engine_blocks(&ANL_CAMRY_ENGINE)
-                    .into_iter()
-                    .filter(|(n, _)| n != "engine_fuel_map_cold"),
-            ),
-            _ => return None,
-        }
-        Some(b)
-    }
-}
-
 /// A generated block whose marker line is missing.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("missing `{marker}`")]
@@ -778,7 +518,7 @@ pub struct MissingMarker {
 /// Replace every `// BEGIN GENERATED name` … `// END GENERATED name` block of
 /// `src` with the given text (indented like the BEGIN line). Errors name a
 /// block whose markers are missing.
-pub fn splice(src: &str, blocks: &Blocks) -> Result<String, MissingMarker> {
+pub fn splice(src: &str, blocks: &[(String, String)]) -> Result<String, MissingMarker> {
     let mut out = src.to_string();
     for (name, text) in blocks {
         let begin = format!("// BEGIN GENERATED {name}\n");
@@ -807,8 +547,70 @@ pub fn splice(src: &str, blocks: &Blocks) -> Result<String, MissingMarker> {
 
 #[cfg(test)]
 mod tests {
-    use super::reference::*;
     use super::*;
+
+    // The ratings of four bundled vehicles (their files' `generate` sections).
+    const V1_ENGINE: EngineRating = EngineRating {
+        fuel: FuelKind::Diesel,
+        displacement_l: 1.461,
+        idle_rpm: 800.0,
+        max_rpm: 4500.0,
+        rated_power_kw: 81.0,
+        rated_speed_rpm: 4000.0,
+        max_torque_nm: 260.0,
+        max_torque_from_rpm: 1750.0,
+        max_torque_to_rpm: 2500.0,
+        best_bsfc_g_per_kwh: 205.0,
+        turbo: true,
+    };
+    const V2_ENGINE: EngineRating = EngineRating {
+        fuel: FuelKind::Gasoline,
+        displacement_l: 1.580,
+        idle_rpm: 900.0,
+        max_rpm: 6000.0,
+        rated_power_kw: 77.0,
+        rated_speed_rpm: 5600.0,
+        max_torque_nm: 147.0,
+        max_torque_from_rpm: 4000.0,
+        max_torque_to_rpm: 4000.0,
+        best_bsfc_g_per_kwh: 228.0,
+        turbo: false,
+    };
+    const V3_ENGINE: EngineRating = EngineRating {
+        fuel: FuelKind::Diesel,
+        displacement_l: 1.950,
+        idle_rpm: 750.0,
+        max_rpm: 4600.0,
+        rated_power_kw: 143.0,
+        rated_speed_rpm: 3800.0,
+        max_torque_nm: 400.0,
+        max_torque_from_rpm: 1600.0,
+        max_torque_to_rpm: 2800.0,
+        best_bsfc_g_per_kwh: 202.0,
+        turbo: true,
+    };
+    const CONV_ENGINE: EngineRating = EngineRating {
+        fuel: FuelKind::Gasoline,
+        displacement_l: 1.498,
+        idle_rpm: 750.0,
+        max_rpm: 6200.0,
+        rated_power_kw: 96.0,
+        rated_speed_rpm: 5500.0,
+        max_torque_nm: 200.0,
+        max_torque_from_rpm: 1500.0,
+        max_torque_to_rpm: 3500.0,
+        best_bsfc_g_per_kwh: 238.0,
+        turbo: true,
+    };
+    const V3_P2: MotorRating = MotorRating {
+        peak_power_kw: 90.0,
+        peak_torque_nm: 440.0,
+        gen_peak_power_kw: 90.0,
+        gen_peak_torque_nm: 440.0,
+        max_rpm: 6000.0,
+        cont_share: 0.5,
+        peak_eff: 0.95,
+    };
 
     #[test]
     fn willans_maps_hit_the_bsfc_targets() {
@@ -846,11 +648,11 @@ mod tests {
     #[test]
     fn splice_replaces_blocks() {
         let src = "(\n    // BEGIN GENERATED a\n    old: 1,\n    // END GENERATED a\n)";
-        let out = splice(src, &vec![("a".into(), "new: (\n    x: 2,\n),".into())]).unwrap();
+        let out = splice(src, &[("a".into(), "new: (\n    x: 2,\n),".into())]).unwrap();
         assert_eq!(
             out,
             "(\n    // BEGIN GENERATED a\n    new: (\n        x: 2,\n    ),\n    // END GENERATED a\n)"
         );
-        assert!(splice(src, &vec![("b".into(), String::new())]).is_err());
+        assert!(splice(src, &[("b".into(), String::new())]).is_err());
     }
 }

@@ -122,7 +122,7 @@ fn child(parent: Option<&Entry>, name: &str) -> String {
     }
 }
 
-fn parse_error(file: &str, src: &str, entries: &[Entry], e: ron::error::SpannedError) -> LoadError {
+pub(super) fn parse_error(file: &str, src: &str, entries: &[Entry], e: ron::error::SpannedError) -> LoadError {
     let off = offset_of(src, e.position.line, e.position.col);
     let inner = ron_paths::innermost(entries, off);
     let (field, message, label, help, sp) = match &e.code {
@@ -159,9 +159,7 @@ fn parse_error(file: &str, src: &str, entries: &[Entry], e: ron::error::SpannedE
                 Some(path),
                 format!("missing field `{field}`"),
                 format!("this needs a `{field}` field"),
-                Some(format!(
-                    "add `{field}: ...` (see the vehicle file schema in docs/physics.md)"
-                )),
+                Some(format!("add `{field}: ...` (docs/vehicle.md lists every field)")),
                 sp,
             )
         }
@@ -224,7 +222,7 @@ fn problem(file: &str, src: &str, entries: &[Entry], i: Issue) -> Problem {
     }
 }
 
-fn invalid(file: &str, src: &str, entries: &[Entry], issues: Vec<Issue>) -> LoadError {
+pub(super) fn invalid(file: &str, src: &str, entries: &[Entry], issues: Vec<Issue>) -> LoadError {
     let mut ps = issues.into_iter().map(|i| problem(file, src, entries, i));
     let first = ps.next().expect("at least one issue");
     LoadError::Invalid {

@@ -41,6 +41,9 @@ pub struct VehicleSpec {
     pub battery: Option<BatterySpec>,
     pub electrical: ElectricalSpec,
     pub brakes: BrakesSpec,
+    /// Rated figures the marked map blocks are generated from (`emsc vehicle maps`).
+    #[serde(default)]
+    pub generate: Option<GenerateSpec>,
 }
 
 fn default_ambient_c() -> f64 {
@@ -460,4 +463,54 @@ pub struct BrakesSpec {
 
 fn max_decel() -> f64 {
     9.81
+}
+
+/// Rated figures for the generated maps (docs/vehicle.md, "Generated maps").
+/// Fuel, displacement, idle and maximum speed come from `engine`; a machine's
+/// maximum speed from its own `max_speed_rpm`.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GenerateSpec {
+    #[serde(default)]
+    pub engine: Option<EngineRatingSpec>,
+    #[serde(default)]
+    pub p0: Option<MotorRatingSpec>,
+    #[serde(default)]
+    pub p2: Option<MotorRatingSpec>,
+    #[serde(default)]
+    pub battery: Option<BatteryRatingSpec>,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EngineRatingSpec {
+    pub rated_power_kw: f64,
+    pub rated_speed_rpm: f64,
+    pub max_torque_nm: f64,
+    pub max_torque_from_rpm: f64,
+    pub max_torque_to_rpm: f64,
+    pub best_bsfc_g_per_kwh: f64,
+    /// Turbocharged: less torque at idle (turbo lag).
+    pub turbo: bool,
+    /// Also generate `fuel_map_cold` (friction × 1.6).
+    pub cold_map: bool,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MotorRatingSpec {
+    pub peak_power_kw: f64,
+    pub peak_torque_nm: f64,
+    pub gen_peak_power_kw: f64,
+    pub gen_peak_torque_nm: f64,
+    /// Continuous torque / peak torque.
+    pub cont_share: f64,
+    pub peak_efficiency: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BatteryRatingSpec {
+    /// Cell resistance at 25 °C and SOC ≥ 20 %, discharging.
+    pub r_cell_25c_ohm: f64,
 }

@@ -229,6 +229,15 @@ pub fn validate(v: &VehicleSpec) -> Vec<Issue> {
     }
     electrical(&mut c, v);
     brakes(&mut c, &v.brakes);
+    if let Some(g) = &v.generate {
+        c.out.extend(super::maps::check_spec(
+            g,
+            v.engine.as_ref().map(|e| (e.idle_speed_rpm, e.max_speed_rpm)),
+            v.p0.as_ref().map(|p| p.machine.max_speed_rpm),
+            v.p2.as_ref().map(|m| m.max_speed_rpm),
+            v.battery.is_some(),
+        ));
+    }
     c.out
 }
 

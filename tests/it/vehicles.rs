@@ -1,7 +1,8 @@
 //! The bundled vehicle files: they parse, validate, and their generated map
-//! blocks match `emsc::vehicle::generate` (set `EMSC_BLESS=1` to rewrite them).
+//! blocks match their `generate` sections (set `EMSC_BLESS=1` to rewrite them,
+//! as `emsc vehicle maps` does).
 
-use emsc::vehicle::generate::{reference, splice};
+use emsc::vehicle::maps::regenerate;
 
 const VEHICLES: [&str; 8] = [
     "v1_p0_mhev",
@@ -26,8 +27,7 @@ fn generated_blocks_are_up_to_date() {
     for stem in VEHICLES {
         let p = path(stem);
         let src = std::fs::read_to_string(&p).unwrap();
-        let blocks = reference::blocks(stem).unwrap();
-        let want = splice(&src, &blocks).unwrap_or_else(|e| panic!("{stem}: {e}"));
+        let want = regenerate(stem, &src).unwrap_or_else(|e| panic!("{stem}: {e}")).text;
         if bless {
             if want != src {
                 std::fs::write(&p, &want).unwrap();
@@ -35,7 +35,7 @@ fn generated_blocks_are_up_to_date() {
         } else {
             assert!(
                 want == src,
-                "{stem}.ron: generated maps are stale; run `EMSC_BLESS=1 cargo test --test vehicles`"
+                "{stem}.ron: generated maps are stale; run `emsc vehicle maps vehicles/{stem}.ron`"
             );
         }
     }
@@ -167,4 +167,83 @@ fn rendered_error_snapshot() {
     let src = v1_src().replace("curb_mass_kg: 1615.0", "curb_mass_kg: -1615.0");
     let e = emsc::vehicle::parse("vehicles/bad.ron", &src).unwrap_err();
     insta::assert_snapshot!("negative_mass", render(&e));
+}
+
+#[test]
+fn rated_figures_out_of_range_are_located_in_the_full_parse() {
+    let src = v1_src().replace("rated_power_kw: 81.0", "rated_power_kw: 181.0");
+    rejects(&src, "generate.engine.rated_power_kw", "more than `max_torque_nm`");
+}
+
+/// The whole way a user writes a vehicle without cargo: rated figures and
+/// empty marked blocks → `emsc vehicle maps` → `emsc vehicle check`.
+#[test]
+fn a_vehicle_with_empty_blocks_is_completed_by_emsc_vehicle_maps() {
+    use std::process::Command;
+    let original = std::fs::read_to_string(path("v3_p2_phev")).unwrap();
+    // Empty every generated block, as a user writes a new file.
+    let mut emptied = String::new();
+    let mut inside = false;
+    for l in original.lines() {
+        if l.trim_start().starts_with("// END GENERATED") {
+            inside = false;
+        }
+        if !inside {
+            emptied.push_str(l);
+            emptied.push('\n');
+        }
+        if l.trim_start().starts_with("// BEGIN GENERATED") {
+            inside = true;
+        }
+    }
+    assert!(emptied.len() < original.len() / 2);
+    let dir = std::env::temp_dir().join(format!("emsc-vehicle-maps-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("mine.ron");
+    std::fs::write(&file, &emptied).unwrap();
+    let strategy = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("strategies/v3_p2_phev.ems");
+    let emsc = |args: &[&std::ffi::OsStr]| Command::new(env!("CARGO_BIN_EXE_emsc")).args(args).output().unwrap();
+    let check = |f: &std::path::Path| {
+        emsc(&[
+            "vehicle".as_ref(),
+            "check".as_ref(),
+            f.as_os_str(),
+            "--strategy".as_ref(),
+            strategy.as_os_str(),
+        ])
+    };
+
+    // Without its maps the file is incomplete, and the check says which field.
+    let out = check(&file);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("`engine.full_load`: missing"), "{err}");
+
+    let out = emsc(&[
+        "vehicle".as_ref(),
+        "maps".as_ref(),
+        "--check".as_ref(),
+        file.as_os_str(),
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = emsc(&["vehicle".as_ref(), "maps".as_ref(), file.as_os_str()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The same figures give back the bundled file byte for byte.
+    assert!(std::fs::read_to_string(&file).unwrap() == original);
+
+    let out = check(&file);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("p2: 90 kW, 440 N·m"), "{text}");
+
+    // A figure the generator cannot honour is refused at its line, and the file is left alone.
+    let bad = original.replace("rated_power_kw: 143.0", "rated_power_kw: 243.0");
+    std::fs::write(&file, &bad).unwrap();
+    let out = emsc(&["vehicle".as_ref(), "maps".as_ref(), file.as_os_str()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("generate.engine.rated_power_kw"), "{err}");
+    assert!(err.contains("mine.ron:"), "{err}");
+    assert!(std::fs::read_to_string(&file).unwrap() == bad);
+    std::fs::remove_dir_all(&dir).ok();
 }
