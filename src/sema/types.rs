@@ -80,7 +80,9 @@ impl<'a> Checker<'a> {
                 None => return,
             },
         };
-        if from == to {
+        // A machine reads its own locals and outputs in order (machines.rs
+        // checks that); any other node reading itself is a one-node loop (EMS002).
+        if from == to && matches!(from, Node::Machine(_)) {
             return;
         }
         self.reads.entry(from).or_default().push((to, span));

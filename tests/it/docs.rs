@@ -27,3 +27,26 @@ fn signal_reference_in_semantics_md_matches_the_signal_list() {
         "docs/semantics.md: the signal tables differ from src/hcu/signals.rs; run `EMSC_BLESS=1 cargo test docs`"
     );
 }
+
+/// docs/vehicle.md names every field of the vehicle file's schema: a field
+/// added to `src/vehicle/spec.rs` without its reference entry fails here.
+#[test]
+fn vehicle_md_names_every_field_of_the_schema() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let doc = std::fs::read_to_string(root.join("docs/vehicle.md")).unwrap();
+    let spec = std::fs::read_to_string(root.join("src/vehicle/spec.rs")).unwrap();
+    let mut fields = Vec::new();
+    for line in spec.lines() {
+        let l = line.trim_start();
+        if let Some(rest) = l.strip_prefix("pub ") {
+            if let Some((name, _)) = rest.split_once(':') {
+                if !name.contains(' ') && !name.contains('(') {
+                    fields.push(name.to_string());
+                }
+            }
+        }
+    }
+    assert!(fields.len() > 100, "only {} fields read from spec.rs", fields.len());
+    let missing: Vec<&String> = fields.iter().filter(|f| !doc.contains(&format!("`{f}`"))).collect();
+    assert!(missing.is_empty(), "docs/vehicle.md does not name: {missing:?}");
+}
