@@ -2,10 +2,10 @@
 
 mod cli;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Subcommand};
 use std::process::ExitCode;
 
-#[derive(Parser)]
+#[derive(clap::Parser)]
 #[command(
     name = "emsc",
     version,
@@ -34,8 +34,22 @@ enum Command {
     Vehicle(cli::vehicle::VehicleArgs),
 }
 
+/// Every option value may be a negative number (`--dt -0.1` reaches the
+/// range check and its message, instead of being read as a flag).
+fn negative_numbers_as_values(cmd: clap::Command) -> clap::Command {
+    cmd.mut_args(|a| {
+        if a.get_action().takes_values() {
+            a.allow_negative_numbers(true)
+        } else {
+            a
+        }
+    })
+    .mut_subcommands(negative_numbers_as_values)
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = negative_numbers_as_values(Cli::command()).get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     match cli.command {
         Command::Check(a) => cli::check::main(a),
         Command::Build(a) => cli::build::main(a),
