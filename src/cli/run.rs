@@ -56,9 +56,9 @@ pub struct RunArgs {
     /// Test procedure.
     #[arg(long, value_enum, default_value_t = Procedure::Single)]
     pub procedure: Procedure,
-    /// WLTP OVC: at most this many charge-depleting cycles.
-    #[arg(long, default_value_t = 12)]
-    pub max_cycles: usize,
+    /// WLTP OVC: at most this many charge-depleting cycles, confirmation cycle included (2..=50).
+    #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u16).range(2..=50))]
+    pub max_cycles: u16,
 }
 
 fn report(e: impl Into<miette::Report>) -> ExitCode {
@@ -124,7 +124,7 @@ pub fn main(a: RunArgs) -> ExitCode {
         } else {
             plant.clone()
         };
-        let rep = match emsc::sim::wltp::ovc_procedure(&plant, &cycle, ctrl, a.dt, None, a.max_cycles) {
+        let rep = match emsc::sim::wltp::ovc_procedure(&plant, &cycle, ctrl, a.dt, None, usize::from(a.max_cycles)) {
             Ok(r) => r,
             Err(e) => return report(e),
         };

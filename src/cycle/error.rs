@@ -126,6 +126,19 @@ pub enum CycleError {
         value: f64,
     },
 
+    /// A row no road vehicle can drive after the previous one (spacing, gap,
+    /// speed or acceleration outside the bounds of docs/cycles.md).
+    #[error("{file}: line {line}: {why}")]
+    #[diagnostic(code(emsc::cycle::csv::implausible))]
+    Implausible {
+        /// File (or cycle) name.
+        file: String,
+        /// 1-based line number of the offending row.
+        line: usize,
+        /// What is out of bounds, with the bound.
+        why: String,
+    },
+
     /// Fewer than two data rows: no duration.
     #[error("{file}: too few data rows: found {found}, need at least 2")]
     #[diagnostic(code(emsc::cycle::csv::too_few_rows))]
@@ -147,8 +160,11 @@ pub enum CycleError {
     },
 
     /// Resampling would produce an unreasonably large grid.
-    #[error("cycle `{name}`: resampling {duration_s} s at dt = {dt_s} s gives too many samples (limit {limit})")]
-    #[diagnostic(code(emsc::cycle::too_many_samples))]
+    #[error("cycle `{name}`: {duration_s} s at dt = {dt_s} s is {} steps, more than the limit of {limit}", (.duration_s / .dt_s).round())]
+    #[diagnostic(
+        code(emsc::cycle::too_many_samples),
+        help("each step is kept in memory (≈ 400 bytes); use a larger --dt, or split the cycle or log into parts")
+    )]
     TooManySamples {
         /// Cycle name.
         name: String,

@@ -22,6 +22,7 @@ pub use bundled::{bundled, bundled_names, canonical_name};
 pub use csv::parse_csv;
 pub use error::CycleError;
 pub use grade::{grade_from_elevation, GRADE_CLAMP, GRADE_WINDOW_M};
+pub use resample::MAX_SAMPLES;
 
 use serde::{Deserialize, Serialize};
 

@@ -4,8 +4,10 @@ use super::{Cycle, CycleError, SampledCycle};
 
 /// Largest accepted time step, s.
 pub(crate) const DT_MAX_S: f64 = 10.0;
-/// Largest grid accepted (about 1.6 GB of f64 vectors at the limit).
-pub(crate) const MAX_SAMPLES: usize = 50_000_000;
+/// Largest grid accepted: a run keeps its per-step trace (≈ 400 bytes a
+/// step), so this bounds a run's memory at about 1.6 GB (WLTC 3b at
+/// 1 ms is 1.8 M steps).
+pub const MAX_SAMPLES: usize = 4_000_000;
 
 pub(crate) fn resample(c: &Cycle, dt_s: f64) -> Result<SampledCycle, CycleError> {
     if !dt_s.is_finite() || dt_s <= 0.0 || dt_s > DT_MAX_S {

@@ -98,6 +98,15 @@ pub fn ovc_procedure(
 ) -> Result<OvcReport, crate::cycle::CycleError> {
     let n = max_cycles.max(2);
     let base_len = cycle.duration_s();
+    // Checked before the repetitions are built: they are as long as the grid.
+    if !(n as f64 * base_len / dt_s < crate::cycle::MAX_SAMPLES as f64) {
+        return Err(crate::cycle::CycleError::TooManySamples {
+            name: format!("{}x{n}", cycle.name),
+            duration_s: n as f64 * base_len,
+            dt_s,
+            limit: crate::cycle::MAX_SAMPLES,
+        });
+    }
     let cd = cycle.repeat(n).resample(dt_s)?;
     let r = simulate(plant, &cd, controller, &SimOptions::default());
     let t = &r.trace;

@@ -322,3 +322,17 @@ fn a_calibration_entry_the_strategy_does_not_declare_is_flagged_in_the_vehicle_f
     );
     assert!(unused.iter().any(|x| x.message.contains("table `trq_map`")));
 }
+
+#[test]
+fn a_signal_reading_itself_is_a_causality_cycle() {
+    let text = "strategy s for p2;\n\
+        input v_veh : km/h in [0 km/h, 200 km/h];\n\
+        signal deep = deep + 1;\n\
+        output eng_trq : Nm = deep * 1 Nm;\n";
+    let d = check_text(text);
+    assert_eq!(codes(&d), ["EMS002"]);
+    assert!(d[0].message.contains("signal `deep` → signal `deep`"), "{}", d[0].message);
+    // Last step's value is what such a counter means, and is fine.
+    let ok = check_text(&text.replace("deep + 1", "prev(deep) + 1"));
+    assert!(ok.iter().all(|x| x.severity != Severity::Error), "{:?}", codes(&ok));
+}

@@ -703,7 +703,8 @@ fn garbage_never_panics() {
         let _ = bundled(n);
     }
     // dt extremes on a tiny cycle.
-    let c = parse_csv("tiny", "time_s,speed_kmh\n0,0\n1e-9,0\n").unwrap();
+    assert!(parse_csv("tiny", "time_s,speed_kmh\n0,0\n1e-9,0\n").is_err());
+    let c = parse_csv("tiny", "time_s,speed_kmh\n0,0\n1e-3,0\n").unwrap();
     for dt in [1e-12, 1e-3, 1.0, 10.0] {
         let _ = c.resample(dt);
     }
