@@ -31,9 +31,9 @@ enum VehicleCommand {
         /// Strategy to compile instead of the file's own `strategy`.
         #[arg(long)]
         strategy: Option<PathBuf>,
-        /// Step to compile at [default: suited to the strategy's timers].
-        #[arg(long, allow_negative_numbers = true)]
-        dt: Option<f64>,
+        /// Step to compile at, s (the default of `emsc run`).
+        #[arg(long, default_value_t = 0.1)]
+        dt: f64,
     },
 }
 
@@ -88,8 +88,8 @@ fn maps(path: &Path, check_only: bool) -> miette::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn check(path: &Path, strategy: Option<&Path>, dt: Option<f64>) -> miette::Result<ExitCode> {
-    let setup = super::strategy::setup_at_suited_step(path, strategy, dt)?;
+fn check(path: &Path, strategy: Option<&Path>, dt: f64) -> miette::Result<ExitCode> {
+    let setup = super::strategy::setup_at_suited_step(path, strategy, Some(dt))?;
     let name = path.display();
     let mut warnings = setup.warnings().len();
     if setup.vehicle.spec.generate.is_some() {
@@ -103,6 +103,7 @@ fn check(path: &Path, strategy: Option<&Path>, dt: Option<f64>) -> miette::Resul
         }
     }
     println!("{}", summary(&setup.vehicle.spec));
+    println!("{}", calibration(&setup.compiled.program));
     println!(
         "  strategy: {} compiles for it ({} warnings)",
         setup.strategy.name,
@@ -169,6 +170,40 @@ fn summary(v: &VehicleSpec) -> String {
             b.cell_capacity_ah,
             b.soc_window.min * 100.0,
             b.soc_window.max * 100.0
+        );
+    }
+    s
+}
+
+/// The strategy's calibration as this vehicle sets it: every param with its
+/// value and every table with its shape, marked where the vehicle file sets it.
+fn calibration(p: &emsc::sema::hir::Program) -> String {
+    let mark = |v: bool| if v { "  (set by the vehicle)" } else { "" };
+    let mut s = format!(
+        "  calibration: {} params, {} tables (`calibration: (params: {{..}}, tables: {{..}})` in the vehicle file overrides them)",
+        p.params.len(),
+        p.tables.len()
+    );
+    for x in &p.params {
+        let (v, u) = match &x.unit {
+            Some(u) if u.text != "1" => (x.value / u.scale, format!(" {}", u.text)),
+            Some(u) => (x.value / u.scale, String::new()),
+            None => (x.value, String::new()),
+        };
+        s += &format!("\n    {} = {v}{u}{}", x.name, mark(x.from_calibration));
+    }
+    for t in &p.tables {
+        let axes: Vec<String> = t
+            .axes
+            .iter()
+            .map(|a| format!("{} [{}] × {}", a.name, a.unit.text, a.points.len()))
+            .collect();
+        s += &format!(
+            "\n    table {}({}) -> {}{}",
+            t.name,
+            axes.join(", "),
+            t.out_unit.text,
+            mark(t.from_calibration)
         );
     }
     s

@@ -331,7 +331,11 @@ fn a_signal_reading_itself_is_a_causality_cycle() {
         output eng_trq : Nm = deep * 1 Nm;\n";
     let d = check_text(text);
     assert_eq!(codes(&d), ["EMS002"]);
-    assert!(d[0].message.contains("signal `deep` → signal `deep`"), "{}", d[0].message);
+    assert!(
+        d[0].message.contains("signal `deep` → signal `deep`"),
+        "{}",
+        d[0].message
+    );
     // Last step's value is what such a counter means, and is fine.
     let ok = check_text(&text.replace("deep + 1", "prev(deep) + 1"));
     assert!(ok.iter().all(|x| x.severity != Severity::Error), "{:?}", codes(&ok));

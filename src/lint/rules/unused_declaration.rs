@@ -41,6 +41,38 @@ fn warn(out: &mut Vec<Diagnostic>, what: &str, name: &str, span: Span) {
     );
 }
 
+/// The help of an undeclared calibration entry: the nearest declared name,
+/// and the names the strategy does declare (a user cannot see them otherwise
+/// without reading the `.ems`).
+fn calibration_help(ctx: &LintCtx, what: &str, key: &str, declare: &str) -> String {
+    let p = ctx.program;
+    let names: Vec<&str> = if what == "table" {
+        p.tables.iter().map(|t| t.name.as_str()).collect()
+    } else {
+        p.params.iter().map(|x| x.name.as_str()).collect()
+    };
+    let mut h = match crate::sema::resolve::closest(key, &names) {
+        Some(n) => format!("did you mean `{n}`? "),
+        None => String::new(),
+    };
+    if names.is_empty() {
+        h += &format!("the strategy declares no {what}s; ");
+    } else {
+        const SHOWN: usize = 30;
+        let more = names.len().saturating_sub(SHOWN);
+        h += &format!(
+            "its {what}s: {}{}; ",
+            names[..names.len().min(SHOWN)].join(", "),
+            if more > 0 {
+                format!(" and {more} more")
+            } else {
+                String::new()
+            }
+        );
+    }
+    h + &format!("else remove it, or declare {declare} with this name in the strategy")
+}
+
 pub fn check(ctx: &LintCtx, out: &mut Vec<Diagnostic>) {
     // Calibration entries of the vehicle no declaration takes: probably typos.
     for u in &ctx.analysis.unused_calibration {
@@ -55,9 +87,7 @@ pub fn check(ctx: &LintCtx, out: &mut Vec<Diagnostic>) {
             )
             .in_vehicle()
             .label(u.span, "not used by the strategy")
-            .help(format!(
-                "remove it, or declare {declare} with this name in the strategy"
-            )),
+            .help(calibration_help(ctx, u.what, &u.key, declare)),
         );
     }
     let p = ctx.program;
