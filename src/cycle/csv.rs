@@ -360,6 +360,46 @@ fn shorten(s: &str) -> String {
     }
 }
 
+/// Rows closer than this are refused: the step would be below the model's 1 ms.
+pub const MIN_SPACING_S: f64 = 1e-3;
+/// Longest gap between two rows; longer ones are refused (interpolating over
+/// them invents a trace).
+pub const MAX_GAP_S: f64 = 600.0;
+/// Highest speed a road vehicle's cycle may ask for.
+pub const MAX_SPEED_KMH: f64 = 400.0;
+/// Largest acceleration or deceleration between two rows (1.5 g).
+pub const MAX_ACCEL_MPS2: f64 = 15.0;
+
+/// Why a row (time `t`, speed `v` in m/s) cannot follow the previous one, if it cannot.
+fn implausible(prev: Option<(f64, f64)>, t: f64, v: f64) -> Option<String> {
+    if v * KMH_PER_MPS > MAX_SPEED_KMH {
+        return Some(format!(
+            "speed {:.1} km/h is above the {MAX_SPEED_KMH} km/h a road vehicle's cycle may ask for",
+            v * KMH_PER_MPS
+        ));
+    }
+    let (t0, v0) = prev?;
+    let dt = t - t0;
+    if dt < MIN_SPACING_S {
+        return Some(format!(
+            "{t} s follows {t0} s by {dt:e} s, less than the {MIN_SPACING_S} s the model can resolve"
+        ));
+    }
+    if dt > MAX_GAP_S {
+        return Some(format!(
+            "{t} s follows {t0} s: a gap of {dt} s, more than {MAX_GAP_S} s (split the cycle, or write the standstill out as rows)"
+        ));
+    }
+    let a = (v - v0) / dt;
+    if a.abs() > MAX_ACCEL_MPS2 {
+        return Some(format!(
+            "speed changes by {:.1} km/h in {dt} s ({a:.1} m/s²), more than ±{MAX_ACCEL_MPS2} m/s²",
+            (v - v0) * KMH_PER_MPS
+        ));
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -412,44 +452,4 @@ mod tests {
         assert_eq!(c.phases[2].end_s, 5.0);
         c.validate().unwrap();
     }
-}
-
-/// Rows closer than this are refused: the step would be below the model's 1 ms.
-pub const MIN_SPACING_S: f64 = 1e-3;
-/// Longest gap between two rows; longer ones are refused (interpolating over
-/// them invents a trace).
-pub const MAX_GAP_S: f64 = 600.0;
-/// Highest speed a road vehicle's cycle may ask for.
-pub const MAX_SPEED_KMH: f64 = 400.0;
-/// Largest acceleration or deceleration between two rows (1.5 g).
-pub const MAX_ACCEL_MPS2: f64 = 15.0;
-
-/// Why a row (time `t`, speed `v` in m/s) cannot follow the previous one, if it cannot.
-fn implausible(prev: Option<(f64, f64)>, t: f64, v: f64) -> Option<String> {
-    if v * KMH_PER_MPS > MAX_SPEED_KMH {
-        return Some(format!(
-            "speed {:.1} km/h is above the {MAX_SPEED_KMH} km/h a road vehicle's cycle may ask for",
-            v * KMH_PER_MPS
-        ));
-    }
-    let (t0, v0) = prev?;
-    let dt = t - t0;
-    if dt < MIN_SPACING_S {
-        return Some(format!(
-            "{t} s follows {t0} s by {dt:e} s, less than the {MIN_SPACING_S} s the model can resolve"
-        ));
-    }
-    if dt > MAX_GAP_S {
-        return Some(format!(
-            "{t} s follows {t0} s: a gap of {dt} s, more than {MAX_GAP_S} s (split the cycle, or write the standstill out as rows)"
-        ));
-    }
-    let a = (v - v0) / dt;
-    if a.abs() > MAX_ACCEL_MPS2 {
-        return Some(format!(
-            "speed changes by {:.1} km/h in {dt} s ({a:.1} m/s²), more than ±{MAX_ACCEL_MPS2} m/s²",
-            (v - v0) * KMH_PER_MPS
-        ));
-    }
-    None
 }
