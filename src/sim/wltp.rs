@@ -99,7 +99,8 @@ pub fn ovc_procedure(
     let n = max_cycles.max(2);
     let base_len = cycle.duration_s();
     // Checked before the repetitions are built: they are as long as the grid.
-    if !(n as f64 * base_len / dt_s < crate::cycle::MAX_SAMPLES as f64) {
+    let steps = n as f64 * base_len / dt_s;
+    if steps.is_nan() || steps >= crate::cycle::MAX_SAMPLES as f64 {
         return Err(crate::cycle::CycleError::TooManySamples {
             name: format!("{}x{n}", cycle.name),
             duration_s: n as f64 * base_len,
