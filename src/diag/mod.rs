@@ -4,6 +4,7 @@
 //! `to_json` into machine-readable records.
 
 pub mod code;
+pub mod excerpt;
 
 pub use code::Code;
 use serde::Serialize;
@@ -149,10 +150,13 @@ impl Sink {
 }
 
 /// A named source text, for rendering and line/column computation.
+/// Its text is read-only once made, so that the line index stays valid.
 #[derive(Clone, Debug)]
 pub struct SourceFile {
     pub name: String,
     pub text: String,
+    /// Byte offsets of the line starts, made on first use.
+    line_starts: std::sync::OnceLock<Vec<usize>>,
 }
 
 impl SourceFile {
@@ -160,18 +164,24 @@ impl SourceFile {
         SourceFile {
             name: name.into(),
             text: text.into(),
+            line_starts: std::sync::OnceLock::new(),
         }
+    }
+    /// Where each line starts (`[0, …]`).
+    pub fn line_starts(&self) -> &[usize] {
+        self.line_starts
+            .get_or_init(|| excerpt::Excerpt::line_starts(&self.text))
     }
     /// 1-based line and column (in characters) of a byte offset.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
         let offset = offset.min(self.text.len());
-        let before = match self.text.get(..offset) {
-            Some(s) => s,
-            None => return (1, 1),
-        };
-        let line = before.matches('\n').count() + 1;
-        let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
-        (line, col)
+        if !self.text.is_char_boundary(offset) {
+            return (1, 1);
+        }
+        let starts = self.line_starts();
+        let l = starts.partition_point(|&s| s <= offset).saturating_sub(1);
+        let col = self.text[starts[l]..offset].chars().count() + 1;
+        (l + 1, col)
     }
     /// Byte offset of a 1-based line/column (as reported by ron), clamped.
     pub fn offset_of(&self, line: usize, col: usize) -> usize {
@@ -195,7 +205,7 @@ impl SourceFile {
 #[derive(Debug)]
 pub struct Report {
     diag: Diagnostic,
-    src: miette::NamedSource<String>,
+    src: excerpt::Excerpt,
     url: String,
 }
 
@@ -238,9 +248,15 @@ impl miette::Diagnostic for Report {
         }
     }
     fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
-        let len = self.src.inner().len();
-        Some(Box::new(self.diag.labels.iter().map(move |l| {
-            let s = Span::new(l.span.start.min(len), l.span.end.min(len));
+        // A label the excerpt does not show (another part of a very long
+        // file or line) is left out rather than failing the render.
+        let shown = self
+            .diag
+            .labels
+            .iter()
+            .filter(|l| self.src.contains(&(l.span.start..l.span.end)));
+        Some(Box::new(shown.map(move |l| {
+            let s = Span::new(l.span.start, l.span.end);
             if l.primary {
                 miette::LabeledSpan::new_primary_with_span(Some(l.text.clone()), s)
             } else {
@@ -256,9 +272,18 @@ pub fn report(d: &Diagnostic, strategy: &SourceFile, vehicle: Option<&SourceFile
         (SourceKind::Vehicle, Some(v)) => v,
         _ => strategy,
     };
+    let len = file.text.len();
+    let mut spans: Vec<std::ops::Range<usize>> = d
+        .labels
+        .iter()
+        .filter(|l| l.primary)
+        .chain(d.labels.iter().filter(|l| !l.primary))
+        .map(|l| l.span.start.min(len)..l.span.end.min(len))
+        .collect();
+    spans.truncate(16);
     Report {
         diag: d.clone(),
-        src: miette::NamedSource::new(file.name.clone(), file.text.clone()),
+        src: excerpt::Excerpt::new(&file.name, &file.text, file.line_starts(), &spans),
         url: String::new(),
     }
 }

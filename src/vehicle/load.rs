@@ -9,7 +9,8 @@
 use super::ron_paths::{self, Entry};
 use super::spec::VehicleSpec;
 use super::validate::{validate, Issue};
-use miette::{Diagnostic, NamedSource, SourceSpan};
+use crate::diag::excerpt::Excerpt;
+use miette::{Diagnostic, SourceSpan};
 use ron::error::Error as RonError;
 
 /// One physical problem, pointing at its field.
@@ -23,7 +24,7 @@ pub struct Problem {
     pub field: String,
     pub message: String,
     #[source_code]
-    pub src: NamedSource<String>,
+    pub src: Excerpt,
     #[label("{message}")]
     pub span: SourceSpan,
 }
@@ -41,7 +42,7 @@ pub enum LoadError {
         field: Option<String>,
         message: String,
         #[source_code]
-        src: NamedSource<String>,
+        src: Excerpt,
         #[label("{label}")]
         span: SourceSpan,
         label: String,
@@ -55,7 +56,7 @@ pub enum LoadError {
     Invalid {
         first: Box<Problem>,
         #[source_code]
-        src: NamedSource<String>,
+        src: Excerpt,
         #[label("{}", first.message)]
         span: SourceSpan,
         #[related]
@@ -88,8 +89,10 @@ pub fn parse(file: &str, src: &str) -> Result<VehicleSpec, LoadError> {
     }
 }
 
-fn named(file: &str, src: &str) -> NamedSource<String> {
-    NamedSource::new(file, src.to_string())
+/// The part of `src` the report shows: around `span`, long lines cut.
+fn named(file: &str, src: &str, starts: &[usize], span: SourceSpan) -> Excerpt {
+    let a = span.offset().min(src.len());
+    Excerpt::around(file, src, starts, a..(a + span.len()).min(src.len()))
 }
 
 /// Byte offset of a 1-based line/column (ron counts columns in bytes).
@@ -191,14 +194,14 @@ pub(super) fn parse_error(file: &str, src: &str, entries: &[Entry], e: ron::erro
         col,
         field,
         message,
-        src: named(file, src),
+        src: named(file, src, &Excerpt::line_starts(src), sp),
         span: sp,
         label,
         help,
     }
 }
 
-fn problem(file: &str, src: &str, entries: &[Entry], i: Issue) -> Problem {
+fn problem(file: &str, src: &str, starts: &[usize], entries: &[Entry], i: Issue) -> Problem {
     // Point at the field; if the exact path is not written out (a default), at its nearest parent.
     let mut p = i.path.as_str();
     let sp = loop {
@@ -217,18 +220,19 @@ fn problem(file: &str, src: &str, entries: &[Entry], i: Issue) -> Problem {
         col,
         field: i.path,
         message: i.message,
-        src: named(file, src),
+        src: named(file, src, starts, sp),
         span: sp,
     }
 }
 
 pub(super) fn invalid(file: &str, src: &str, entries: &[Entry], issues: Vec<Issue>) -> LoadError {
-    let mut ps = issues.into_iter().map(|i| problem(file, src, entries, i));
+    let starts = Excerpt::line_starts(src);
+    let mut ps = issues.into_iter().map(|i| problem(file, src, &starts, entries, i));
     let first = ps.next().expect("at least one issue");
     LoadError::Invalid {
         span: first.span,
+        src: named(file, src, &starts, first.span),
         first: Box::new(first),
-        src: named(file, src),
         others: ps.collect(),
     }
 }
