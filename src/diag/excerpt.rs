@@ -59,7 +59,7 @@ impl Excerpt {
         let (ls, le) = (line_starts[l], line_end(l));
         let half = MAX_LINE_BYTES / 2;
         let mut a = p.saturating_sub(half).max(ls);
-        let mut b = (primary.end.min(len).max(p) + half).min(le).max(a);
+        let mut b = (primary.end.min(len).max(p) + half).min(p + half).min(le).max(a);
         while !text.is_char_boundary(a) {
             a -= 1;
         }
@@ -100,9 +100,15 @@ impl Excerpt {
         }
     }
 
-    /// Whether the excerpt shows the whole of `span`.
+    /// Whether the excerpt shows the whole of `span` (a span longer than a
+    /// cut line's window is not shown: cut it with [`Excerpt::clip`]).
     pub fn contains(&self, span: &Range<usize>) -> bool {
         span.start >= self.offset && span.end <= self.offset + self.data.len()
+    }
+
+    /// `span` cut to what a window around its start can show.
+    pub fn clip(span: Range<usize>) -> Range<usize> {
+        span.start..span.end.min(span.start + MAX_LINE_BYTES / 2)
     }
 
     /// The byte offsets where each line of `text` starts.

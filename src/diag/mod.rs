@@ -250,13 +250,17 @@ impl miette::Diagnostic for Report {
     fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
         // A label the excerpt does not show (another part of a very long
         // file or line) is left out rather than failing the render.
-        let shown = self
-            .diag
-            .labels
-            .iter()
-            .filter(|l| self.src.contains(&(l.span.start..l.span.end)));
-        Some(Box::new(shown.map(move |l| {
-            let s = Span::new(l.span.start, l.span.end);
+        let shown = self.diag.labels.iter().filter_map(|l| {
+            let full = l.span.start..l.span.end;
+            let r = if self.src.contains(&full) {
+                full
+            } else {
+                excerpt::Excerpt::clip(full)
+            };
+            self.src.contains(&r).then_some((l, r))
+        });
+        Some(Box::new(shown.map(move |(l, r)| {
+            let s = Span::new(r.start, r.end);
             if l.primary {
                 miette::LabeledSpan::new_primary_with_span(Some(l.text.clone()), s)
             } else {

@@ -114,7 +114,10 @@ fn line_col(src: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
+/// A label's span; a very long value (a table on one line) is marked by its
+/// start only, so that the report's excerpt can show it.
 fn span(r: &std::ops::Range<usize>) -> SourceSpan {
+    let r = Excerpt::clip(r.clone());
     (r.start, (r.end - r.start).max(1)).into()
 }
 
