@@ -111,6 +111,9 @@ impl Scanner<'_> {
     fn value(&mut self, path: &str) -> Range<usize> {
         self.depth += 1;
         let r = if self.depth > 256 {
+            // Deeper than any vehicle file (ron refuses it too): stop, so
+            // that the levels below do not each record an ever longer path.
+            self.i = self.b.len();
             self.i..self.i
         } else {
             self.value_inner(path)
