@@ -76,6 +76,13 @@ fn expand(paths: &[PathBuf]) -> miette::Result<Vec<PathBuf>> {
                     n.ends_with(".csv") || n.ends_with(".csv.gz")
                 })
                 .collect();
+            if v.is_empty() {
+                return Err(miette::miette!(
+                    help = "a run folder holds the logs as *.csv or *.csv.gz",
+                    "{}: the folder holds no run",
+                    p.display()
+                ));
+            }
             v.sort();
             out.extend(v);
         } else {

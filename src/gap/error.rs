@@ -18,6 +18,12 @@ pub enum GapError {
         help("map a battery power, fuel or CO2 column of the run in the column map")
     )]
     NoChannel { run: String },
+    #[error("run `{run}` {what}")]
+    #[diagnostic(
+        code(emsc::gap::dead_run),
+        help("check the column map (column names, units, sign) or leave the run out")
+    )]
+    DeadRun { run: String, what: String },
     #[error(transparent)]
     #[diagnostic(transparent)]
     Replay(#[from] super::replay::ReplayError),

@@ -151,6 +151,31 @@ fn check_input(inp: &Input<'_>, cfg: &Config) -> Result<(), GapError> {
     if inp.target.is_empty() {
         return Err(GapError::NoTarget);
     }
+    for r in inp.base.iter().chain(&inp.target).chain(&inp.holdout) {
+        dead_run(r)?;
+    }
+    Ok(())
+}
+
+/// A run whose speed, or every energy channel, is zero throughout measured
+/// nothing to compare: a wrong column or unit, never a result.
+fn dead_run(r: &Run) -> Result<(), GapError> {
+    let zero = |c: Channel| r.get(c).is_some_and(|v| v.iter().all(|x| *x == 0.0));
+    let dead = |what: String| {
+        Err(GapError::DeadRun {
+            run: r.name.clone(),
+            what,
+        })
+    };
+    if zero(Channel::Speed) {
+        return dead("never moves: its speed is 0 throughout".into());
+    }
+    let energy = [Channel::BatteryPower, Channel::FuelRate, Channel::Co2Rate];
+    let logged: Vec<Channel> = energy.into_iter().filter(|c| r.has(*c)).collect();
+    if !logged.is_empty() && logged.iter().all(|c| zero(*c)) {
+        let names: Vec<&str> = logged.iter().map(|c| c.name()).collect();
+        return dead(format!("measured no energy: {} zero throughout", names.join(", ")));
+    }
     Ok(())
 }
 

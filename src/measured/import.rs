@@ -11,6 +11,10 @@ use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::Path;
 
+/// Longest gap between two logged samples: interpolating over a longer one
+/// would invent the trace (a logger pause, a key-off).
+pub const MAX_GAP_S: f64 = 600.0;
+
 /// One measured run on the model time grid.
 #[derive(Clone, Debug)]
 pub struct Run {
@@ -275,6 +279,25 @@ pub enum ImportError {
         t: f64,
         last: f64,
     },
+    #[error("{file}:{line}:{col}: column `{column}`: time jumps from {last} s to {t} s, a gap longer than {limit_s} s; split the log around it with FILE@FROM:TO windows")]
+    TimeGap {
+        file: String,
+        line: usize,
+        col: usize,
+        column: String,
+        t: f64,
+        last: f64,
+        limit_s: f64,
+    },
+    #[error(
+        "{file}: {duration_s} s at dt = {dt_s} s is more than {limit} steps; use a larger --dt or FILE@FROM:TO windows"
+    )]
+    TooLong {
+        file: String,
+        duration_s: f64,
+        dt_s: f64,
+        limit: usize,
+    },
     #[error("{file}: channel `{channel}`: unit `{unit}` is not accepted")]
     Unit {
         file: String,
@@ -337,7 +360,16 @@ pub fn import_text(name: &str, file: &str, text: &str, map: &ColumnMap, dt_s: f6
     // Resample to the model grid.
     let t0 = t[0];
     let dur = t[t.len() - 1] - t0;
-    let n = (dur / dt_s).floor() as usize + 1;
+    let steps = (dur / dt_s).floor();
+    if steps.is_nan() || steps >= crate::cycle::MAX_SAMPLES as f64 {
+        return Err(ImportError::TooLong {
+            file: file.to_string(),
+            duration_s: dur,
+            dt_s,
+            limit: crate::cycle::MAX_SAMPLES,
+        });
+    }
+    let n = steps as usize + 1;
     let resample = |v: &[f64]| -> Vec<f64> {
         let mut out = Vec::with_capacity(n);
         let mut j = 0;
@@ -498,6 +530,17 @@ fn read_table<'m>(name: &str, file: &str, text: &str, map: &'m ColumnMap) -> Res
             continue;
         }
         if let Some(&last) = t.last() {
+            if ti - last > MAX_GAP_S {
+                return Err(ImportError::TimeGap {
+                    file: file_s(),
+                    line: ln + 1,
+                    col: it + 1,
+                    column: map.time.column.clone(),
+                    t: ti,
+                    last,
+                    limit_s: MAX_GAP_S,
+                });
+            }
             if ti <= last {
                 return Err(ImportError::TimeNotIncreasing {
                     file: file_s(),

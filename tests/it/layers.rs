@@ -37,7 +37,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
         ],
     ),
     // Measured runs: column maps and the import of logs.
-    ("measured", &[]),
+    ("measured", &["cycle", "units"]),
     // The reports' shared plot helpers.
     ("plot", &[]),
     (
