@@ -12,5 +12,9 @@ pub fn read_source(path: &Path) -> miette::Result<SourceFile> {
 /// Read, parse and validate a vehicle file.
 pub fn load(path: &Path) -> miette::Result<Vehicle> {
     let file = read_source(path)?;
-    Vehicle::parse(file).map_err(miette::Report::new)
+    let v = Vehicle::parse(file).map_err(miette::Report::new)?;
+    for w in emsc::vehicle::load::warnings(&v.file.name, &v.file.text, &v.spec) {
+        eprintln!("warning: {w}");
+    }
+    Ok(v)
 }

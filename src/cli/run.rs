@@ -59,6 +59,10 @@ pub struct RunArgs {
     /// WLTP OVC: at most this many charge-depleting cycles, confirmation cycle included (2..=50).
     #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u16).range(2..=50))]
     pub max_cycles: u16,
+    /// Report an energy audit that does not close (residual over 0.5 %) as a
+    /// warning instead of failing the run.
+    #[arg(long)]
+    pub allow_audit_residual: bool,
 }
 
 fn report(e: impl Into<miette::Report>) -> ExitCode {
@@ -146,13 +150,39 @@ pub fn main(a: RunArgs) -> ExitCode {
             return report(miette::miette!("cannot write trace `{}`: {e}", path.display()));
         }
     }
+    let checks = r.summary.checks();
     let out = match a.format {
         Format::Text => r.summary.to_text(),
-        Format::Json => match serde_json::to_string_pretty(&r.summary) {
-            Ok(s) => s + "\n",
-            Err(e) => return report(miette::miette!("{e}")),
-        },
+        Format::Json => {
+            let mut v = match serde_json::to_value(&r.summary) {
+                Ok(v) => v,
+                Err(e) => return report(miette::miette!("{e}")),
+            };
+            if let (Some(m), Ok(c)) = (v.as_object_mut(), serde_json::to_value(&checks)) {
+                m.insert("checks".into(), c);
+            }
+            serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
+        }
     };
     let _ = std::io::stdout().write_all(out.as_bytes());
+    if let Some(path) = &a.trace {
+        eprintln!("trace written to {}", path.display());
+    }
+    for f in &checks.findings {
+        eprintln!("warning: {f}");
+    }
+    // A run whose figures are not numbers, or whose energy balance does not
+    // close, has no result to give: its exit status says so.
+    if !checks.non_finite.is_empty() || (!checks.audit_closes && !a.allow_audit_residual) {
+        eprintln!(
+            "error: the run's figures cannot be trusted (see the warnings above){}",
+            if checks.audit_closes {
+                ""
+            } else {
+                "; --allow-audit-residual reports them anyway"
+            }
+        );
+        return ExitCode::from(1);
+    }
     ExitCode::SUCCESS
 }

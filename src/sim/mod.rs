@@ -14,6 +14,7 @@
 //! trace storage, so a re-run does not page-fault 6.6 MB in again.
 
 pub mod audit;
+pub mod checks;
 pub mod effects;
 
 pub mod plant;

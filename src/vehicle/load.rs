@@ -90,6 +90,21 @@ pub fn parse(file: &str, src: &str) -> Result<VehicleSpec, LoadError> {
 }
 
 /// The part of `src` the report shows: around `span`, long lines cut.
+/// The values of a valid file that are possible but unusual
+/// (`plausible.rs`), each as `file:line:col: `field`: message`.
+pub fn warnings(file: &str, src: &str, spec: &VehicleSpec) -> Vec<String> {
+    let entries = ron_paths::scan(src);
+    let starts = Excerpt::line_starts(src);
+    super::plausible::check(spec)
+        .1
+        .into_iter()
+        .map(|i| {
+            let p = problem(file, src, &starts, &entries, i);
+            format!("{}:{}:{}: `{}`: {}", p.file, p.line, p.col, p.field, p.message)
+        })
+        .collect()
+}
+
 fn named(file: &str, src: &str, starts: &[usize], span: SourceSpan) -> Excerpt {
     let a = span.offset().min(src.len());
     Excerpt::around(file, src, starts, a..(a + span.len()).min(src.len()))

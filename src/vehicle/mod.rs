@@ -9,6 +9,7 @@ pub mod actuators;
 pub mod generate;
 pub mod load;
 pub mod maps;
+pub mod plausible;
 pub mod ron_paths;
 pub mod spec;
 pub mod validate;

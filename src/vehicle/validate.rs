@@ -229,6 +229,13 @@ pub fn validate(v: &VehicleSpec) -> Vec<Issue> {
     }
     electrical(&mut c, v);
     brakes(&mut c, &v.brakes);
+    // One message per field: the plausibility range only where the field's
+    // own checks passed.
+    for i in super::plausible::check(v).0 {
+        if !c.out.iter().any(|o| o.path == i.path) {
+            c.out.push(i);
+        }
+    }
     if let Some(g) = &v.generate {
         c.out.extend(super::maps::check_spec(
             g,

@@ -50,3 +50,24 @@ fn vehicle_md_names_every_field_of_the_schema() {
     let missing: Vec<&String> = fields.iter().filter(|f| !doc.contains(&format!("`{f}`"))).collect();
     assert!(missing.is_empty(), "docs/vehicle.md does not name: {missing:?}");
 }
+
+/// docs/vehicle.md's plausibility table is the one the validator uses.
+#[test]
+fn vehicle_md_plausible_ranges_match_the_validator() {
+    const BEGIN: &str = "<!-- BEGIN PLAUSIBLE RANGES (generated from src/vehicle/plausible.rs) -->\n";
+    const END: &str = "<!-- END PLAUSIBLE RANGES -->";
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/vehicle.md");
+    let doc = std::fs::read_to_string(&path).unwrap();
+    let a = doc.find(BEGIN).expect("docs/vehicle.md has no plausibility block") + BEGIN.len();
+    let b = a + doc[a..].find(END).expect("no end marker");
+    let want = emsc::vehicle::plausible::markdown();
+    if std::env::var("EMSC_BLESS").is_ok_and(|v| v == "1") {
+        std::fs::write(&path, format!("{}{}{}", &doc[..a], want, &doc[b..])).unwrap();
+        return;
+    }
+    assert_eq!(
+        &doc[a..b],
+        want,
+        "docs/vehicle.md: the plausible ranges differ from src/vehicle/plausible.rs; run `EMSC_BLESS=1 cargo test docs`"
+    );
+}

@@ -31,3 +31,28 @@ fn cycle_following_and_audit() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// A run's checks pass on a sound run and catch each way a summary can lie.
+#[test]
+fn a_run_checks_its_audit_its_following_and_its_numbers() {
+    let r = common::run("v3_p2_phev", "wltc3b", 0.1);
+    let c = r.summary.checks();
+    assert!(c.all_pass(), "{:?}", c.findings);
+    let mut s = r.summary.clone();
+    s.energy_audit.residual_rel = 0.02;
+    let c = s.checks();
+    assert!(
+        !c.audit_closes && c.followed && c.findings.len() == 1,
+        "{:?}",
+        c.findings
+    );
+    let mut s = r.summary.clone();
+    s.distance_km *= 0.9;
+    assert!(!s.checks().followed);
+    let mut s = r.summary.clone();
+    s.max_speed_error_kmh = 9.0;
+    assert!(!s.checks().followed);
+    let mut s = r.summary.clone();
+    s.phases[2].co2_g_per_km = f64::NAN;
+    assert_eq!(s.checks().non_finite, ["phases[2].co2_g_per_km"]);
+}

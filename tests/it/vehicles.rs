@@ -247,3 +247,29 @@ fn a_vehicle_with_empty_blocks_is_completed_by_emsc_vehicle_maps() {
     assert!(std::fs::read_to_string(&file).unwrap() == bad);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn figures_no_road_vehicle_has_are_refused_and_unusual_ones_warned() {
+    let src = v1_src().replace("final_drive_ratio: 3.9", "final_drive_ratio: 1e300");
+    rejects(
+        &src,
+        "transmission.final_drive_ratio",
+        "outside what a road vehicle has",
+    );
+    let src = v1_src().replace("cell_capacity_ah: 0.156", "cell_capacity_ah: 1e300");
+    rejects(&src, "battery.cell_capacity_ah", "outside what a road vehicle has");
+    let src = v1_src().replace("f0_n: 115.1", "f0_n: 1151.0");
+    let spec = emsc::vehicle::parse("vehicles/odd.ron", &src).expect("unusual is not wrong");
+    let w = emsc::vehicle::load::warnings("vehicles/odd.ron", &src, &spec);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].contains("`road_load.nedc.f0_n`: 1151 N is unusual") && w[0].starts_with("vehicles/odd.ron:"),
+        "{w:?}"
+    );
+    // The bundled vehicles are all usual.
+    for stem in VEHICLES {
+        let src = std::fs::read_to_string(path(stem)).unwrap();
+        let spec = emsc::vehicle::parse(stem, &src).unwrap();
+        assert!(emsc::vehicle::load::warnings(stem, &src, &spec).is_empty(), "{stem}");
+    }
+}
