@@ -112,6 +112,9 @@ pub fn main(a: RunArgs) -> ExitCode {
         Err(e) => return report(e),
     };
     let spec = &setup.vehicle.spec;
+    if let Err(e) = sampled.check_gears(spec.transmission.gear_ratios.len()) {
+        return report(e);
+    }
     let plant = &setup.plant;
     let mut vm = setup.controller();
     let ctrl: &mut dyn Controller = &mut vm;

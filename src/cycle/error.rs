@@ -176,6 +176,19 @@ pub enum CycleError {
         limit: usize,
     },
 
+    /// The cycle prescribes a gear the vehicle's gearbox does not have.
+    #[error("cycle `{name}`: gear {gear} prescribed at {time_s} s, but the gearbox has {gears} gears")]
+    #[diagnostic(
+        code(emsc::cycle::gear_out_of_range),
+        help("gears count from 1 (0 = not prescribed); check the cycle's `gear` column against the vehicle")
+    )]
+    GearOutOfRange {
+        name: String,
+        time_s: f64,
+        gear: u8,
+        gears: usize,
+    },
+
     /// A `Cycle` value built in code violates the invariants.
     #[error("cycle `{name}` is invalid: {reason}")]
     #[diagnostic(code(emsc::cycle::invalid))]

@@ -298,6 +298,19 @@ pub struct SampledCycle {
 }
 
 impl SampledCycle {
+    /// Every prescribed gear exists on a gearbox of `gears` gears.
+    pub fn check_gears(&self, gears: usize) -> Result<(), CycleError> {
+        match self.gear.iter().position(|&g| usize::from(g) > gears) {
+            Some(k) => Err(CycleError::GearOutOfRange {
+                name: self.name.clone(),
+                time_s: k as f64 * self.dt_s,
+                gear: self.gear[k],
+                gears,
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// Time of sample `k`, s.
     pub fn time_s(&self, k: usize) -> f64 {
         k as f64 * self.dt_s
