@@ -163,9 +163,14 @@ pub enum ReplayError {
         run: String,
         source: Box<crate::cycle::CycleError>,
     },
-    #[error(transparent)]
+    /// The plant cannot be built with the run's settings (e.g. a fitted
+    /// loss that leaves no efficiency): named with the run.
+    #[error("{run}: {source}")]
     #[diagnostic(code(emsc::gap::replay_plant))]
-    Plant(#[from] crate::sim::PlantError),
+    Plant {
+        run: String,
+        source: Box<crate::sim::PlantError>,
+    },
 }
 
 /// Replay one run.
@@ -203,7 +208,11 @@ pub fn replay(
         ambient_c: amb.is_finite().then_some(amb),
         ..Default::default()
     };
-    let mut plant = Plant::from_spec(spec, &opts)?;
+    let plant_err = |e: crate::sim::PlantError| ReplayError::Plant {
+        run: run.name.clone(),
+        source: Box::new(e),
+    };
+    let mut plant = Plant::from_spec(spec, &opts).map_err(plant_err)?;
     if let Some(t) = run.get(Channel::BatteryTemp) {
         plant.battery_temp0_c = t[0];
     }
@@ -215,7 +224,7 @@ pub fn replay(
     if let Some(e) = plant.engine.as_ref() {
         pfx.cold_start_hot_c = e.thermal.thermostat_open_c;
     }
-    let plant = plant.with_effects(&pfx)?;
+    let plant = plant.with_effects(&pfx).map_err(plant_err)?;
     let mut ctrl = make();
     let mut split = false;
     if fx.measured_split && plant.engine.is_some() && plant.p2.is_some() {
