@@ -364,8 +364,30 @@ fn rule_name(r: &Rule) -> String {
         | Rule::div => "an operator".into(),
         Rule::num_list => "a list `[…]`".into(),
         Rule::table_body => "a table body `{ … }`".into(),
-        Rule::string => "a quoted reason".into(),
-        other => format!("{other:?}"),
+        Rule::string | Rule::string_inner => "a quoted reason".into(),
+        // Every rule has words: no grammar rule name ever reaches a user
+        // (the match is exhaustive, so a new rule must be named here).
+        Rule::WHITESPACE | Rule::COMMENT => "a space or a comment".into(),
+        Rule::num_item => "a number".into(),
+        Rule::prefix => "an expression".into(),
+        Rule::infix => "an operator".into(),
+        Rule::file | Rule::item_only | Rule::item => {
+            "a declaration (`input`, `output`, `param`, `table`, `signal`, `machine` or `allow`)".into()
+        }
+        Rule::ident_char | Rule::keyword => "a name".into(),
+        Rule::kw_for => "`for`".into(),
+        Rule::kw_final => "`final`".into(),
+        Rule::kw_bool => "`bool`".into(),
+        Rule::kw_mode => "`mode`".into(),
+        Rule::kw_extrapolate => "`extrapolate;`".into(),
+        Rule::unit_exp => "a whole-number exponent".into(),
+        Rule::range => "a range `in [low, high]`".into(),
+        Rule::lint_ref => "a lint code or name (e.g. `EMS105`)".into(),
+        Rule::axis => "a table axis `name: unit`".into(),
+        Rule::table_row => "a table row `name = [...];` or `extrapolate;`".into(),
+        Rule::signed_number => "a number".into(),
+        Rule::prio => "`prio N`".into(),
+        Rule::int => "a whole number".into(),
     }
 }
 

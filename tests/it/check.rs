@@ -340,3 +340,41 @@ fn a_signal_reading_itself_is_a_causality_cycle() {
     let ok = check_text(&text.replace("deep + 1", "prev(deep) + 1"));
     assert!(ok.iter().all(|x| x.severity != Severity::Error), "{:?}", codes(&ok));
 }
+
+/// Syntax errors speak the language, never the grammar: no rule name of
+/// grammar/ems.pest (`item_only`, `kw_final`, `EOI`, …) reaches a message,
+/// over deletions of every token boundary of the bundled strategies.
+#[test]
+fn syntax_errors_never_name_grammar_rules() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let grammar = std::fs::read_to_string(root.join("grammar/ems.pest")).unwrap();
+    let rules: Vec<&str> = grammar
+        .lines()
+        .filter_map(|l| l.split_once('=').map(|(n, _)| n.trim()))
+        .filter(|n| !n.is_empty() && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
+        .filter(|n| n.contains('_') || n.chars().all(|c| c.is_ascii_uppercase()))
+        .collect();
+    assert!(rules.len() > 20, "{rules:?}");
+    let mut seen = 0;
+    for stem in ["v1_p0_mhev", "v3_p2_phev", "co2mpas_hev"] {
+        let text = std::fs::read_to_string(root.join(format!("strategies/{stem}.ems"))).unwrap();
+        // Cut one character at each of 300 spread positions.
+        let chars: Vec<(usize, char)> = text.char_indices().collect();
+        for k in 0..300 {
+            let (at, c) = chars[k * (chars.len() - 1) / 299];
+            let mut t = text.clone();
+            t.replace_range(at..at + c.len_utf8(), "");
+            for d in check_text(&t).iter().filter(|d| d.code == "EMS000") {
+                seen += 1;
+                let words = format!("{} {}", d.message, d.help.clone().unwrap_or_default());
+                for r in &rules {
+                    let named = words
+                        .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                        .any(|w| w == *r);
+                    assert!(!named, "{stem} without byte {at}: `{r}` in {words:?}");
+                }
+            }
+        }
+    }
+    assert!(seen > 50, "only {seen} syntax errors seen");
+}
