@@ -69,12 +69,13 @@ codes! {
     UnreachableState = "EMS101" "unreachable-state" Warn "a state no path from `initial` reaches";
     GuardNeverTrue = "EMS102" "guard-never-true" Warn "a guard that cannot be true under the declared input ranges";
     ShadowedTransition = "EMS103" "shadowed-transition" Warn "a transition that a higher-priority one always pre-empts";
-    OverlappingGuards = "EMS104" "overlapping-guards" Warn "guards that can both be true, with different targets and no `prio`";
+    OverlappingGuards = "EMS104" "overlapping-guards" Warn "guards that can both be true, with different targets and no `prio` or the same one; a latch's set and reset that can both be true";
     ChatteringRisk = "EMS105" "chattering-risk" Warn "a threshold pair without hysteresis, `held` or `latch`";
     AfterInConjunction = "EMS106" "after-in-conjunction" Warn "`c && after(t)` counts time in state, not time `c` has held";
     TableExtrapolation = "EMS107" "table-extrapolation" Warn "a table argument's range exceeds the axis range";
     TimerBelowStep = "EMS108" "timer-below-step" Warn "a time shorter than the step, or not a whole number of steps";
     DeadEndState = "EMS109" "dead-end-state" Warn "a state with no outgoing transition that is not `final`";
+    RestartingSelfLoop = "EMS110" "restarting-self-loop" Warn "a self-transition on a steady condition, restarting the state's timer every step";
     UnusedDeclaration = "EMS201" "unused-declaration" Warn "a declaration that is never read";
     RedundantDefault = "EMS202" "redundant-default" Warn "a default no state ever uses";
     MagicThreshold = "EMS301" "magic-threshold" Pedantic "a literal threshold in a guard";

@@ -35,6 +35,7 @@ pub fn doc(code: Code) -> &'static str {
         Code::TableExtrapolation => table_extrapolation::DOC,
         Code::TimerBelowStep => timer_below_step::DOC,
         Code::DeadEndState => dead_end_state::DOC,
+        Code::RestartingSelfLoop => restarting_self_loop::DOC,
         Code::UnusedDeclaration => unused_declaration::DOC,
         Code::RedundantDefault => redundant_default::DOC,
         Code::MagicThreshold => magic_threshold::DOC,

@@ -741,7 +741,7 @@ impl<'a> Ranges<'a> {
         }
     }
 
-    fn same_var(&self, a: &Var<'a>, b: &Var<'a>) -> bool {
+    pub fn same_var(&self, a: &Var<'a>, b: &Var<'a>) -> bool {
         match (a, b) {
             (Var::Input(x), Var::Input(y)) => x == y,
             (Var::Timer(x), Var::Timer(y)) => x == y,

@@ -153,6 +153,10 @@ pub static RULES: &[Rule] = &[
         check: rules::dead_end_state::check,
     },
     Rule {
+        code: Code::RestartingSelfLoop,
+        check: rules::restarting_self_loop::check,
+    },
+    Rule {
         code: Code::UnusedDeclaration,
         check: rules::unused_declaration::check,
     },

@@ -378,3 +378,50 @@ fn syntax_errors_never_name_grammar_rules() {
     }
     assert!(seen > 50, "only {seen} syntax errors seen");
 }
+
+/// The checks added for same-priority overlaps, latches whose set and reset
+/// can both hold, and latches on a shared non-constant threshold, each on a
+/// minimal example (and silent on the exclusive variant).
+#[test]
+fn same_prio_overlaps_and_latch_overlaps_are_reported() {
+    let machine = |a: &str, b: &str| {
+        format!(
+            "strategy s for p2;\n\
+             input v_veh : km/h in [0 km/h, 200 km/h];\n\
+             input soc : % in [0 %, 100 %];\n\
+             output eng_on : bool;\n\
+             machine M initial E {{\n\
+               state E {{ eng_on = false; on {a} v_veh > 80 km/h -> H; on {b} soc < 20 % -> C; }}\n\
+               state H {{ eng_on = true; on v_veh < 60 km/h -> E; }}\n\
+               state C {{ eng_on = true; on soc > 30 % -> E; }}\n\
+             }}\n"
+        )
+    };
+    let same = codes(&check_text(&machine("prio 1", "prio 1")));
+    assert!(same.contains(&"EMS104"), "{same:?}");
+    let ordered = codes(&check_text(&machine("prio 2", "prio 1")));
+    assert!(!ordered.contains(&"EMS104"), "{ordered:?}");
+
+    let latch = |set: &str, reset: &str| {
+        let t = format!(
+            "strategy s for p2;\n\
+             input soc : % in [0 %, 100 %];\n\
+             input v_veh : km/h in [0 km/h, 100 km/h];\n\
+             table lo(v: km/h) -> % {{ v = [0, 100]; data = [20, 30]; }}\n\
+             signal low = latch(set: {set}, reset: {reset});\n\
+             output eng_on : bool = low;\n"
+        );
+        check_text(&t)
+    };
+    let d = latch("soc < 20 %", "soc < 30 %");
+    assert!(codes(&d).contains(&"EMS104"), "{:?}", codes(&d));
+    assert!(d.iter().any(|x| x.message.contains("set and reset can both be true")));
+    assert!(!codes(&latch("soc < 20 %", "soc > 30 %")).contains(&"EMS104"));
+    // A threshold from a table: the same lookup on both sides.
+    let d = latch("soc < lo(v_veh)", "soc >= lo(v_veh)");
+    assert!(codes(&d).contains(&"EMS105"), "{:?}", codes(&d));
+    let d = latch("soc < lo(v_veh)", "lo(v_veh) > soc");
+    assert!(codes(&d).contains(&"EMS104"), "{:?}", codes(&d));
+    // A reset on another quantity winning over the set is intended.
+    assert!(!codes(&latch("soc < 20 %", "v_veh > 90 km/h")).contains(&"EMS104"));
+}

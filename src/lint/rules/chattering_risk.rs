@@ -15,7 +15,9 @@ Each guard must be that single comparison (through signals and `!`), and
 neither may use `held`, `latch` or `after`. Also flags a
 `latch(set: …, reset: …)` whose set and reset compare the same quantity in
 opposite directions without a deadband, because such a latch simply follows
-the comparison.
+the comparison; for a latch this also holds when the threshold is not a
+constant but the same expression on both sides (a table lookup, a signal or
+a param: `set: soc < soc_min(v_veh), reset: soc >= soc_min(v_veh)`).
 
 ## Why is this bad?
 A measured signal is noisy. Right at the threshold the machine switches
@@ -104,6 +106,49 @@ fn one_threshold<'a>(p: &'a Program, up: &'a HExpr, down: &'a HExpr) -> Option<(
     (same(p, q1, q2) && no_deadband(op1, k1, op2, k2)).then_some((q1, c1, c2))
 }
 
+/// A guard that is one comparison `a op b` (through signals and negations)
+/// with neither side constant: (a, op, b).
+pub(crate) fn comparison<'a>(
+    p: &'a Program,
+    e: &'a HExpr,
+    neg: bool,
+    depth: u32,
+) -> Option<(&'a HExpr, BinOp, &'a HExpr)> {
+    if depth > 32 {
+        return None;
+    }
+    match &e.kind {
+        HKind::Signal(s) => comparison(p, &p.signals.get(s.ix())?.expr, neg, depth + 1),
+        HKind::Unary(UnOp::Not, a) => comparison(p, a, !neg, depth),
+        HKind::Binary(op @ (BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge), a, b) => {
+            let op = if neg { negate(*op) } else { *op };
+            (const_value(p, a).is_none() && const_value(p, b).is_none()).then_some((a, op, b))
+        }
+        _ => None,
+    }
+}
+
+/// As [`one_threshold`], with the threshold an expression (a table, a
+/// signal, a param) that both guards compare with: the same expression on
+/// both sides is one threshold, whatever its value. (the quantity, the threshold.)
+fn one_shared_threshold<'a>(p: &'a Program, up: &'a HExpr, down: &'a HExpr) -> Option<(&'a HExpr, &'a HExpr)> {
+    if uses_timing(p, up) || uses_timing(p, down) {
+        return None;
+    }
+    let (a1, op1, b1) = comparison(p, up, false, 0)?;
+    let (a2, op2, b2) = comparison(p, down, false, 0)?;
+    // Orient the second like the first: the same quantity on the left.
+    let op2 = if same(p, a1, a2) && same(p, b1, b2) {
+        op2
+    } else if same(p, a1, b2) && same(p, b1, a2) {
+        flip(op2)
+    } else {
+        return None;
+    };
+    // Which side is the quantity does not matter for the deadband.
+    no_deadband(op1, 0.0, op2, 0.0).then_some((a1, b1))
+}
+
 pub fn check(ctx: &LintCtx, out: &mut Vec<Diagnostic>) {
     let p = ctx.program;
     for m in &p.machines {
@@ -140,6 +185,21 @@ pub fn check(ctx: &LintCtx, out: &mut Vec<Diagnostic>) {
         }
     }
     for l in &p.latches {
+        if let Some((q, k)) = one_shared_threshold(p, &l.set, &l.reset) {
+            let (q, k) = (ctx.text(q.span), ctx.text(k.span));
+            out.push(
+                Diagnostic::warning(
+                    Code::ChatteringRisk,
+                    format!("`latch` sets and resets on one threshold: `{q}` against `{k}`"),
+                )
+                .label(
+                    l.span,
+                    format!("set and reset compare `{q}` with the same `{k}`: the latch just follows the comparison"),
+                )
+                .help("compare the reset with a threshold apart from the set's (e.g. `k - 5 %`), so that the latch holds in between"),
+            );
+            continue;
+        }
         let Some((q1, c1, c2)) = one_threshold(p, &l.set, &l.reset) else {
             continue;
         };

@@ -31,6 +31,7 @@ pub mod guard_never_true;
 pub mod magic_threshold;
 pub mod overlapping_guards;
 pub mod redundant_default;
+pub mod restarting_self_loop;
 pub mod shadowed_transition;
 pub mod table_extrapolation;
 pub mod timer_below_step;
