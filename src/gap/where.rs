@@ -50,7 +50,8 @@ pub(super) fn bins(run: &Run, sim: &Sim, k: usize) -> Vec<(&'static str, String)
         ),
     ];
     let pw = sim.wheel_w[k] / 1000.0;
-    let vb = ((v / 20.0).floor() as i64 * 20).clamp(0, 140);
+    // Clamped before the cast: a wild logged value must not overflow the bin.
+    let vb = ((v.clamp(0.0, 1000.0) / 20.0).floor() as i64 * 20).clamp(0, 140);
     let pb = if pw < -20.0 {
         "<-20 kW".to_string()
     } else if pw < 0.0 {
@@ -64,7 +65,7 @@ pub(super) fn bins(run: &Run, sim: &Sim, k: usize) -> Vec<(&'static str, String)
     };
     out.push(("speed_x_wheel_power", format!("{vb}-{} km/h × {pb}", vb + 20)));
     if let Some(a) = run.get(Channel::AmbientTemp) {
-        let b = (a[k] / 5.0).floor() as i64 * 5;
+        let b = (a[k].clamp(-100.0, 100.0) / 5.0).floor() as i64 * 5;
         out.push(("ambient_band", format!("{b}..{} °C", b + 5)));
     }
     if !sim.grade_rad.is_empty() && (run.has(Channel::Elevation) || run.has(Channel::Grade)) {

@@ -194,6 +194,15 @@ fn plausible(c: Channel) -> Option<(f64, f64, &'static str, f64)> {
 
 /// One warning per channel with a value outside its plausible bounds: the
 /// run, the channel, the first such time and value, and how many steps.
+/// A number for a message: one decimal, or in e-notation when huge or tiny.
+fn short_number(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e7).contains(&x.abs()) {
+        format!("{x:.3e}")
+    } else {
+        format!("{x:.1}")
+    }
+}
+
 fn plausibility(run: &Run) -> Vec<String> {
     let mut out = Vec::new();
     for (c, v) in &run.channels {
@@ -203,10 +212,10 @@ fn plausibility(run: &Run) -> Vec<String> {
         let bad: Vec<usize> = (0..v.len()).filter(|&i| v[i] < lo || v[i] > hi).collect();
         if let Some(&i) = bad.first() {
             out.push(format!(
-                "run `{}`: `{}` reads {:.1} {unit} at {:.1} s, outside the plausible {:.0}..{:.0} {unit} ({} step{} out of {})",
+                "run `{}`: `{}` reads {} {unit} at {:.1} s, outside the plausible {:.0}..{:.0} {unit} ({} step{} out of {})",
                 run.name,
                 c.name(),
-                v[i] * k,
+                short_number(v[i] * k),
                 i as f64 * run.dt_s,
                 lo * k,
                 hi * k,

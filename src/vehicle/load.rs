@@ -115,7 +115,12 @@ fn offset_of(src: &str, line: usize, col: usize) -> usize {
     let mut off = 0;
     for (i, l) in src.split_inclusive('\n').enumerate() {
         if i + 1 == line {
-            return (off + col.saturating_sub(1)).min(off + l.len()).min(src.len());
+            let mut o = (off + col.saturating_sub(1)).min(off + l.len()).min(src.len());
+            // A position inside a multi-byte character (truncated text) goes to its start.
+            while !src.is_char_boundary(o) {
+                o -= 1;
+            }
+            return o;
         }
         off += l.len();
     }
@@ -123,7 +128,11 @@ fn offset_of(src: &str, line: usize, col: usize) -> usize {
 }
 
 fn line_col(src: &str, offset: usize) -> (usize, usize) {
-    let before = &src[..offset.min(src.len())];
+    let mut o = offset.min(src.len());
+    while !src.is_char_boundary(o) {
+        o -= 1;
+    }
+    let before = &src[..o];
     let line = before.matches('\n').count() + 1;
     let col = before.len() - before.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
     (line, col)

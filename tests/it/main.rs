@@ -27,6 +27,7 @@ mod lang_smoke;
 mod layers;
 mod lint_soundness;
 mod mutation;
+mod robustness;
 mod sim_battery;
 mod sim_cycles;
 mod sim_determinism;
