@@ -39,6 +39,19 @@ fn pratt() -> &'static PrattParser<Rule> {
 /// declarations and each piece is parsed alone, so that every independent
 /// syntax error is reported and the pieces that parse are kept.
 pub fn parse(src: &str) -> (Option<File>, Vec<ParseError>) {
+    if src.len() > MAX_SOURCE_BYTES {
+        let e = Diagnostic::error(
+            Code::SyntaxError,
+            format!(
+                "the strategy is {:.1} MB, more than the {} MB a strategy may have",
+                src.len() as f64 / (1 << 20) as f64,
+                MAX_SOURCE_BYTES >> 20
+            ),
+        )
+        .label(Span::new(0, 1), "this file")
+        .help("a table this large belongs in the vehicle's calibration or a map, not in the strategy");
+        return (None, vec![e]);
+    }
     if let Some(e) = too_deep(src) {
         return (None, vec![e]);
     }
@@ -68,6 +81,9 @@ pub fn parse(src: &str) -> (Option<File>, Vec<ParseError>) {
 pub const MAX_BRACKET_DEPTH: usize = 64;
 /// Most operators (and `if`s) one statement may have.
 pub const MAX_OPERATORS: usize = 256;
+/// Largest strategy file, bytes (a bundled one is about 15 kB; the parse
+/// tree takes ≈ 100 bytes per source byte of a number list).
+pub const MAX_SOURCE_BYTES: usize = 2 << 20;
 
 /// Reject text whose expressions nest so deeply that parsing them, or any
 /// later recursive pass over them (and even dropping the tree), could
