@@ -30,9 +30,10 @@ pub struct GapArgs {
     /// Runs whose gap is diagnosed.
     #[arg(long, num_args = 1.., required = true)]
     pub target: Vec<PathBuf>,
-    /// Runs not used to choose the effects or to fit their global values; their
-    /// per-run values are cross-fitted on their own alternate 60 s blocks
-    /// (docs/gap.md, "Fitting and selection").
+    /// Runs not used to choose the effects or to fit their global values. Two
+    /// figures: cross-fitted (per-run values fitted on each run's own
+    /// alternate 60 s blocks) and forecast (nothing of the run used: per-run
+    /// values predicted from covariates; docs/gap.md, "Forecast for unseen runs").
     #[arg(long, num_args = 1..)]
     pub holdout: Vec<PathBuf>,
     /// Candidate effects: `all` or a comma-separated list of catalogue names.

@@ -27,6 +27,8 @@ pub(super) struct Findings {
     pub sims_h: Vec<Sim>,
     pub after_t: Vec<Sim>,
     pub after_h: Vec<Sim>,
+    /// Holdout runs replayed with per-run effects predicted from covariates.
+    pub forecast: Option<super::forecast::Forecast>,
     /// Holdout runs' parameters of the chosen effects.
     pub th_h: Thetas,
     /// Holdout runs' states after the linear subtraction of the chosen effects.
@@ -49,6 +51,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         sims_h,
         after_t,
         after_h,
+        forecast,
         st_h,
         where_before,
         where_after,
@@ -66,11 +69,14 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
     let gap_t = GapPair {
         before: gap_set(&inp.target, &sims_t, inp.spec),
         after: gap_set(&inp.target, &after_t, inp.spec),
+        forecast: None,
     };
     let gap_h = GapPair {
         before: gap_set(&inp.holdout, &sims_h, inp.spec),
         after: gap_set(&inp.holdout, &after_h, inp.spec),
+        forecast: forecast.as_ref().map(|f| gap_set(&inp.holdout, &f.sims, inp.spec)),
     };
+    let forecast_relations = forecast.map(|f| f.relations).unwrap_or_default();
     let noise = base_after.spread();
     let verdict = if chosen_names.is_empty() {
         let gap = format!(
@@ -97,9 +103,13 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
                 String::new()
             } else {
                 format!(
-                    ", holdout {:.1} % → {:.1} %",
+                    ", holdout {:.1} % → {:.1} % cross-fitted{}",
                     gap_h.before.energy_rel_error_mean_abs * 100.0,
-                    gap_h.after.energy_rel_error_mean_abs * 100.0
+                    gap_h.after.energy_rel_error_mean_abs * 100.0,
+                    match &gap_h.forecast {
+                        Some(f) => format!(", {:.1} % forecast", f.energy_rel_error_mean_abs * 100.0),
+                        None => String::new(),
+                    }
                 )
             }
         )
@@ -210,6 +220,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
                 e.iter().sum::<f64>() / e.len() as f64
             }
         },
+        forecast_relations,
         noise_rel: noise,
         verdict,
         traces,

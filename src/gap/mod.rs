@@ -20,6 +20,7 @@ mod energy;
 pub mod error;
 pub mod fit;
 pub mod follow;
+pub mod forecast;
 mod holdout;
 pub mod html;
 mod refine;
@@ -236,6 +237,8 @@ pub fn diagnose_with(
     // 5. How much: closed-loop re-runs with the chosen effects, cross-fitted.
     let after_t = replay_cross_fitted(&fit, &inp.target, &fx_t, &th_t)?;
     let after_h = replay_cross_fitted(&fit, &inp.holdout, &fx_h, &th_h)?;
+    // 5a. The forecast: the holdout runs with nothing of themselves used.
+    let forecast = forecast::forecast(&fit, &th_t, &fx_h)?;
     let where_after = localise(&inp.target, &after_t);
     // 5b. The strategy effect, judged on the blocks its identification held out.
     let strategy = match (strategy, cfg.strategy_effect && !cfg.measured_split) {
@@ -258,6 +261,7 @@ pub fn diagnose_with(
         sims_h,
         after_t,
         after_h,
+        forecast,
         th_h,
         st_h,
         where_before,

@@ -67,7 +67,13 @@ impl GapSet {
 #[derive(Clone, Debug, Serialize)]
 pub struct GapPair {
     pub before: GapSet,
+    /// With the chosen effects. For holdout runs this is *cross-fitted*:
+    /// their per-run values are fitted on the run's own alternate blocks.
     pub after: GapSet,
+    /// Holdout runs only: the *forecast*, with nothing of the run used
+    /// (per-run values predicted from covariates, `forecast_relations`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub forecast: Option<GapSet>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -175,6 +181,8 @@ pub struct Report {
     pub gap: Gap,
     /// Mean |relative error| on the holdout runs from the linearised predictions.
     pub linear_holdout_gap_after: f64,
+    /// How the forecast predicts each per-run parameter for an unseen run.
+    pub forecast_relations: Vec<super::forecast::Relation>,
     /// Spread (sd) of the base runs' relative energy errors after the base fit.
     /// Spread (standard deviation) of the base runs' relative errors after
     /// the base fit; `None` with fewer than two base runs (not estimated).
@@ -425,12 +433,25 @@ impl Report {
         if !self.runs.holdout.is_empty() {
             let _ = writeln!(
                 s,
-                "  holdout:                       mean |error| {:.1} % → {:.1} %  (mean {:+.1} % → {:+.1} %)",
+                "  holdout, cross-fitted:         mean |error| {:.1} % → {:.1} %  (mean {:+.1} % → {:+.1} %; per-run values fitted on each run's own alternate blocks)",
                 pct(g.holdout.before.energy_rel_error_mean_abs),
                 pct(g.holdout.after.energy_rel_error_mean_abs),
                 pct(g.holdout.before.mean_rel_error),
                 pct(g.holdout.after.mean_rel_error)
             );
+            if let Some(f) = &g.holdout.forecast {
+                let _ = writeln!(
+                    s,
+                    "  holdout, forecast:             mean |error| {:.1} % → {:.1} %  (mean {:+.1} % → {:+.1} %; nothing of the run used)",
+                    pct(g.holdout.before.energy_rel_error_mean_abs),
+                    pct(f.energy_rel_error_mean_abs),
+                    pct(g.holdout.before.mean_rel_error),
+                    pct(f.mean_rel_error)
+                );
+                for r in &self.forecast_relations {
+                    let _ = writeln!(s, "    {}", r.text);
+                }
+            }
         }
         let _ = writeln!(s, "\n{}", self.verdict);
         s

@@ -53,6 +53,17 @@ fn jlu_road_gap_is_found_and_shrinks_on_held_out_trips() {
     );
     assert!(a <= 0.5 * b, "holdout {b} -> {a}");
     assert!(a <= 0.06, "holdout after {a}");
+    // The forecast (nothing of the holdout trips used) shrinks the gap by at
+    // least 30 % (issue 12); it is weaker than the cross-fitted figure.
+    let f = g
+        .holdout
+        .forecast
+        .as_ref()
+        .expect("a forecast")
+        .energy_rel_error_mean_abs;
+    assert!(f <= 0.7 * b, "forecast holdout {b} -> {f}");
+    assert!(f >= a, "the forecast {f} cannot beat the cross-fitted {a}");
+    assert!(!r.forecast_relations.is_empty());
     let (b, a) = (
         g.target.before.energy_rel_error_mean_abs,
         g.target.after.energy_rel_error_mean_abs,
@@ -64,6 +75,9 @@ fn jlu_road_gap_is_found_and_shrinks_on_held_out_trips() {
         assert!(j.get(k).is_some(), "{k}");
     }
     assert!(j["gap"]["holdout"]["after"]["per_run"][0]["rel_error"].is_number());
+    assert!(j["gap"]["holdout"]["forecast"]["per_run"][0]["rel_error"].is_number());
+    assert!(j["gap"]["target"].get("forecast").is_none());
+    assert!(j["forecast_relations"][0]["text"].is_string());
     assert!(j["where"][0]["share_of_error"].is_number());
     assert!(j["effects"][0]["per_run"].is_array());
 }
@@ -123,4 +137,60 @@ fn with_one_base_run_the_noise_is_not_estimated_and_no_statistic_is_a_placeholde
     assert!(!text.contains("999.0"), "{text}");
     let j = serde_json::to_value(&r).unwrap();
     assert!(j["noise_rel"].is_null());
+}
+
+/// The forecast uses nothing of a holdout run but its covariates: doubling
+/// one holdout trip's measured battery power leaves every forecast replay
+/// as it was (and that trip's forecast error grows), while its cross-fitted
+/// figure, fitted on the trip's own blocks, follows the change.
+#[test]
+fn the_forecast_uses_nothing_of_the_holdout_runs_energy() {
+    use emsc::gap::columns::Channel;
+    let spec = spec("jlu_bev");
+    let make = factory("jlu_bev", &spec);
+    let m = map("jlu_bev");
+    let base = runs("jlu_bev/lab_1hz", &m, |_| true);
+    let road = runs("jlu_bev/road_1hz", &m, |_| true);
+    let target: Vec<_> = road.iter().step_by(2).cloned().collect();
+    let holdout: Vec<_> = road.iter().skip(1).step_by(2).take(4).cloned().collect();
+    let mut changed = holdout.clone();
+    for c in [Channel::BatteryPower, Channel::BatteryCurrent] {
+        if let Some(v) = changed[0].channels.get_mut(&c) {
+            v.iter_mut().for_each(|x| *x *= 1.3);
+        }
+    }
+    let diagnose_with = |h: Vec<emsc::gap::import::Run>| {
+        let input = Input {
+            spec: &spec,
+            make: &make,
+            base: base.clone(),
+            target: target.clone(),
+            holdout: h,
+        };
+        diagnose(&input, &Config::default()).unwrap()
+    };
+    let (a, b) = (diagnose_with(holdout), diagnose_with(changed));
+    assert_eq!(a.selected, b.selected);
+    assert!(
+        a.selected.iter().any(|s| s == "aux_load"),
+        "a per-run effect: {:?}",
+        a.selected
+    );
+    let (fa, fb) = (
+        a.gap.holdout.forecast.as_ref().expect("forecast"),
+        b.gap.holdout.forecast.as_ref().expect("forecast"),
+    );
+    // Same predicted model for every holdout run: the other runs' errors are identical.
+    for k in 1..4 {
+        assert_eq!(fa.per_run[k].rel_error, fb.per_run[k].rel_error, "run {k}");
+    }
+    let e = |s: &emsc::gap::report::GapSet| s.per_run[0].rel_error.unwrap().abs();
+    assert!(e(fb) > e(fa) + 0.1, "forecast {} -> {}", e(fa), e(fb));
+    // The cross-fitted figure absorbs most of the change (fitted on the run itself).
+    assert!(
+        e(&b.gap.holdout.after) < e(fb) - 0.1,
+        "cross-fitted {} forecast {}",
+        e(&b.gap.holdout.after),
+        e(fb)
+    );
 }

@@ -29,6 +29,29 @@ fn tum_winter_load_is_found_and_matches_the_logged_heating() {
     assert!(first == "aux_load" || first == "hvac_load", "{:?}", r.selected);
     let g = &r.gap;
     assert!(g.holdout.after.energy_rel_error_mean_abs <= 0.5 * g.holdout.before.energy_rel_error_mean_abs);
+    // The forecast is reported; with an ambient band this narrow it has little
+    // to predict the per-trip load from (docs/gap.md), so it is only bounded.
+    let f = g
+        .holdout
+        .forecast
+        .as_ref()
+        .expect("a forecast")
+        .energy_rel_error_mean_abs;
+    assert!(
+        f.is_finite() && f < g.holdout.before.energy_rel_error_mean_abs,
+        "forecast {f}"
+    );
+    println!(
+        "TUM forecast: holdout {:.1} % -> {:.1} % (cross-fitted {:.1} %); {}",
+        g.holdout.before.energy_rel_error_mean_abs * 100.0,
+        f * 100.0,
+        g.holdout.after.energy_rel_error_mean_abs * 100.0,
+        r.forecast_relations
+            .iter()
+            .map(|x| x.text.clone())
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
     assert!(g.target.after.energy_rel_error_mean_abs <= 0.5 * g.target.before.energy_rel_error_mean_abs);
 
     // Estimated mean extra load per winter trip vs the logged heater + A/C power.
