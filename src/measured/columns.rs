@@ -202,7 +202,14 @@ pub struct TimeColumn {
 #[serde(deny_unknown_fields)]
 pub struct ChannelColumn {
     pub channel: Channel,
+    /// The column holding the channel; empty when `sum` derives it.
+    #[serde(default)]
     pub column: String,
+    /// A derived channel: the sum of columns times factors, all in `unit`,
+    /// e.g. accessory power = battery power − motor A − motor B:
+    /// `sum: [("batt_w", 1.0), ("mot_a_w", -1.0), ("mot_b_w", -1.0)]`.
+    #[serde(default)]
+    pub sum: Vec<(String, f64)>,
     pub unit: String,
     #[serde(default)]
     pub sign: Sign,
@@ -319,6 +326,14 @@ pub enum ColumnMapError {
 /// (a channel and its column, a run constant, a phase-total block).
 #[derive(Debug, thiserror::Error)]
 pub enum ColumnProblem {
+    #[error("channel `{channel}`: give either `column` or `sum`, not both or neither")]
+    Source { channel: String },
+    #[error("channel `{channel}`: sum term (`{column}`, {factor}): expected a column name and a finite factor")]
+    SumTerm {
+        channel: String,
+        column: String,
+        factor: f64,
+    },
     #[error("{at}: unit `{unit}` is not accepted; expected one of {expected}")]
     Unit { at: String, unit: String, expected: String },
     #[error("{at}: a volume flow needs `density_g_per_cm3` (a positive number, g/cm³ = kg/l)")]
@@ -369,7 +384,25 @@ fn units_of(c: Channel) -> String {
 /// The checks of a parsed map, in file order.
 fn check(map: &ColumnMap) -> Result<(), ColumnProblem> {
     for c in &map.channels {
-        let at = || format!("channel `{}` (column `{}`)", c.channel.name(), c.column);
+        let at = || {
+            if c.sum.is_empty() {
+                format!("channel `{}` (column `{}`)", c.channel.name(), c.column)
+            } else {
+                format!("channel `{}` (a sum of {} columns)", c.channel.name(), c.sum.len())
+            }
+        };
+        if c.column.is_empty() == c.sum.is_empty() {
+            return Err(ColumnProblem::Source {
+                channel: c.channel.name().to_string(),
+            });
+        }
+        if let Some((col, f)) = c.sum.iter().find(|(col, f)| col.is_empty() || !f.is_finite()) {
+            return Err(ColumnProblem::SumTerm {
+                channel: c.channel.name().to_string(),
+                column: col.clone(),
+                factor: *f,
+            });
+        }
         let Some(unit) = c.channel.unit(&c.unit) else {
             return Err(ColumnProblem::Unit {
                 at: at(),

@@ -488,11 +488,18 @@ fn read_table<'m>(name: &str, file: &str, text: &str, map: &'m ColumnMap) -> Res
     };
     let it = find(&map.time.column)?;
     let mut entries = Vec::new();
-    let mut idx = Vec::new();
+    // Per entry: its columns and their factors (one column with factor 1, or a sum).
+    let mut idx: Vec<Vec<(usize, f64, &str)>> = Vec::new();
     for c in &map.channels {
-        match find(&c.column) {
-            Ok(i) => {
-                idx.push(i);
+        let terms: Vec<(&str, f64)> = if c.sum.is_empty() {
+            vec![(c.column.as_str(), 1.0)]
+        } else {
+            c.sum.iter().map(|(col, f)| (col.as_str(), *f)).collect()
+        };
+        let found: Result<Vec<_>, _> = terms.iter().map(|&(col, f)| find(col).map(|i| (i, f, col))).collect();
+        match found {
+            Ok(t) => {
+                idx.push(t);
                 entries.push(c);
             }
             Err(_) if c.optional => {}
@@ -562,8 +569,12 @@ fn read_table<'m>(name: &str, file: &str, text: &str, map: &'m ColumnMap) -> Res
             }
         }
         t.push(ti);
-        for (k, (&i, c)) in idx.iter().zip(&entries).enumerate() {
-            raw[k].push(cell(i, &c.column)?);
+        for (k, terms) in idx.iter().enumerate() {
+            let mut v = 0.0;
+            for &(i, f, col) in terms {
+                v += f * cell(i, col)?;
+            }
+            raw[k].push(v);
         }
         for (k, &i) in spread_idx.iter().enumerate() {
             raw_spread[k].push(cell(i, cols[i])?);

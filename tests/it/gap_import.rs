@@ -237,3 +237,43 @@ fn implausible_values_are_warned_about() {
     // 5 l/h of fuel is plausible.
     assert!(!w.contains("fuel_rate"));
 }
+
+/// A derived channel: accessory power = battery power − motor A − motor B,
+/// computed per row before units and resampling; a term's missing column
+/// and a map giving both or neither source are errors naming the channel.
+#[test]
+fn a_derived_channel_is_the_sum_of_its_scaled_columns() {
+    let map = columns::parse(
+        "d.ron",
+        r#"(dataset: "d", time: (column: "t", unit: "s"), channels: [
+            (channel: speed, column: "v", unit: "km/h"),
+            (channel: battery_power, column: "p_batt", unit: "kW"),
+            (channel: aux_power, sum: [("p_batt", 1.0), ("p_a", -1.0), ("p_b", -1.0)], unit: "kW"),
+        ])"#,
+    )
+    .unwrap();
+    let mut text = String::from("t,v,p_batt,p_a,p_b\n");
+    for k in 0..20 {
+        text += &format!("{k},{},{},{},{}\n", 30 + k, 10.0 + k as f64, 6.0, 2.5 + 0.1 * k as f64);
+    }
+    let run = import_text("d", "d.csv", &text, &map, 1.0).unwrap();
+    let aux = run.get(Channel::AuxPower).unwrap();
+    for (k, a) in aux.iter().enumerate() {
+        // 10 + k − 6 − (2.5 + 0.1 k) kW = 1.5 + 0.9 k kW
+        let want = (1.5 + 0.9 * k as f64) * 1000.0;
+        assert!((a - want).abs() < 1e-6, "step {k}: {a} W, want {want} W");
+    }
+    let missing = import_text("d", "d.csv", &text.replace(",p_b\n", ",p_c\n"), &map, 1.0).unwrap_err();
+    assert!(missing.to_string().contains("`p_b`"), "{missing}");
+    for bad in [
+        r#"(channel: aux_power, column: "p_a", sum: [("p_a", 1.0)], unit: "kW")"#,
+        r#"(channel: aux_power, unit: "kW")"#,
+        r#"(channel: aux_power, sum: [("", 1.0)], unit: "kW")"#,
+    ] {
+        let text = format!(
+            r#"(dataset: "d", time: (column: "t", unit: "s"), channels: [(channel: speed, column: "v", unit: "km/h"), {bad}])"#
+        );
+        let e = columns::parse("d.ron", &text).unwrap_err();
+        assert!(e.to_string().contains("aux_power"), "{bad}: {e}");
+    }
+}
