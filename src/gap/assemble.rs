@@ -60,7 +60,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         ..
     } = f;
     let kept_uncalibrated = base.kept_uncalibrated;
-    let (base_params, base_before, base_after) = (base.params, base.before, base.after);
+    let (base_params, base_before, base_after, base_se) = (base.params, base.before, base.after, base.std_errors);
     let chosen_names: Vec<String> = sel.chosen.iter().map(|e| cat[e.effect].name().to_string()).collect();
     let names_of = |rs: &[Run]| rs.iter().map(|r| r.name.clone()).collect::<Vec<_>>();
     let prim = residual::primary(&inp.target[0], &sims_t[0])
@@ -177,19 +177,24 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         base_fit: BaseFit {
             params: base_params
                 .iter()
-                .flat_map(|(j, v)| {
+                .enumerate()
+                .flat_map(|(g, (j, v))| {
                     let range = cat[*j].base_bounds();
+                    let se = base_se.get(g).cloned().unwrap_or_default();
                     cat[*j]
                         .params()
                         .iter()
                         .zip(v)
                         .zip(range)
-                        .map(|((n, x), (lo, hi))| BaseParam {
+                        .enumerate()
+                        .map(move |(q, ((n, x), (lo, hi)))| BaseParam {
                             effect: cat[*j].name().to_string(),
                             name: n.to_string(),
                             value: *x,
                             at_bound: (x - lo).abs() <= 1e-9 * lo.abs().max(1.0)
                                 || (hi - x).abs() <= 1e-9 * hi.abs().max(1.0),
+                            std_error: se.get(q).copied().flatten(),
+                            undetermined: se.get(q).copied().flatten().is_some_and(|e| e > hi - lo),
                         })
                 })
                 .collect(),

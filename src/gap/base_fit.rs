@@ -26,6 +26,9 @@ pub(super) struct BaseCalibration {
     /// The fit did not lower the base runs' mean |energy error|: the
     /// uncalibrated model was kept (`params` empty, `after` = `before`).
     pub kept_uncalibrated: bool,
+    /// Standard error of each fitted parameter, in the order of `params`
+    /// (`None` where the window residual cannot estimate one).
+    pub std_errors: Vec<Vec<Option<f64>>>,
 }
 
 /// The current fit: parameters, their effects and the base runs' replays.
@@ -84,15 +87,92 @@ pub(super) fn calibrate(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>]) 
             after: before.clone(),
             before,
             kept_uncalibrated: true,
+            std_errors: Vec::new(),
         });
     }
+    let std_errors = std_errors(cat, &inp.base, &cur, &bw);
     Ok(BaseCalibration {
         before,
         after,
         params: cur.params,
         fx: cur.fx,
         kept_uncalibrated: false,
+        std_errors,
     })
+}
+
+/// Standard errors of the fitted base parameters from the linearised fit at
+/// the solution: cov = σ²·A⁻¹, with A the normal matrix of the group the
+/// parameter is fitted in (60 s means, or its own scale) and σ² the residual
+/// variance of those windows over (windows − parameters). The windows'
+/// residuals are taken as independent, so this is a lower bound where they
+/// are correlated (docs/gap.md, "Base calibration ranges").
+fn std_errors(
+    cat: &[Box<dyn Effect>],
+    base: &[Run],
+    cur: &Current,
+    bw: &BTreeMap<Channel, f64>,
+) -> Vec<Vec<Option<f64>>> {
+    let states: Vec<RunState> = base
+        .iter()
+        .zip(&cur.sims)
+        .filter_map(|(r, s)| run_state(r, s, bw))
+        .collect();
+    let fitted: Vec<usize> = cur.params.iter().map(|(j, _)| *j).collect();
+    let (slow, fast): (Vec<usize>, Vec<usize>) = fitted.iter().partition(|&&j| cat[j].window_s() >= fit::BLOCK_S);
+    let mut se: BTreeMap<usize, Vec<Option<f64>>> = BTreeMap::new();
+    let groups = std::iter::once((slow, fit::BLOCK_S)).chain(fast.into_iter().map(|j| (vec![j], cat[j].window_s())));
+    for (group, window_s) in groups {
+        if group.is_empty() {
+            continue;
+        }
+        let p: usize = group.iter().map(|&j| cat[j].params().len()).sum();
+        let mut a = nalgebra::DMatrix::<f64>::zeros(p, p);
+        let (mut sse, mut n) = (0.0, 0usize);
+        for ((r, s), rs) in base.iter().zip(&cur.sims).zip(&states) {
+            let mut sig: Sig = rs.chans.iter().map(|_| Vec::new()).collect();
+            for &j in &group {
+                let sj = aligned_sig(cat[j].as_ref(), r, s, &rs.chans);
+                for (ci, cols) in sig.iter_mut().enumerate() {
+                    match &sj {
+                        Some(x) => cols.extend(x[ci].iter().cloned()),
+                        None => cols.extend(std::iter::repeat_n(Vec::new(), cat[j].params().len())),
+                    }
+                }
+            }
+            let l = ((window_s / rs.dt).round() as usize).max(1);
+            for st in stats(rs, &sig, p, l) {
+                a += &st.a;
+            }
+            for ci in 0..rs.chans.len() {
+                for (k0, k1) in fit::windows(rs, ci, l) {
+                    let m = (k1 - k0) as f64;
+                    let e = rs.e_in[ci][k0..k1].iter().sum::<f64>() / m;
+                    // Weighted as `stats` weighs the windows.
+                    sse += rs.w[ci] * e * e * m / l as f64;
+                    n += 1;
+                }
+            }
+        }
+        let sigma2 = sse / (n.saturating_sub(p)).max(1) as f64;
+        let inv = a.clone().try_inverse();
+        let mut off = 0;
+        for &j in &group {
+            let np = cat[j].params().len();
+            let v = (off..off + np)
+                .map(|q| {
+                    let d = inv.as_ref()?[(q, q)] * sigma2;
+                    (n > p && d.is_finite() && d >= 0.0).then(|| d.sqrt())
+                })
+                .collect();
+            se.insert(j, v);
+            off += np;
+        }
+    }
+    cur.params
+        .iter()
+        .map(|(j, v)| se.remove(j).unwrap_or_else(|| vec![None; v.len()]))
+        .collect()
 }
 
 /// The bounds of the increments of `group` from the current values: the

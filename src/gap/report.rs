@@ -90,6 +90,12 @@ pub struct BaseParam {
     /// The value sits at an end of its base range (`docs/gap.md`): the data
     /// ask for more than a healthy car explains.
     pub at_bound: bool,
+    /// Standard error from the linearised fit (`null` where it cannot be estimated).
+    pub std_error: Option<f64>,
+    /// The standard error is wider than the parameter's whole base range:
+    /// the base runs do not determine it (its value is whatever the damped
+    /// steps left, often a bound).
+    pub undetermined: bool,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -226,7 +232,14 @@ impl Report {
         );
         for p in &self.base_fit.params {
             let flag = if p.at_bound { "  (at the end of its range)" } else { "" };
-            let _ = writeln!(s, "  {:<18} {:<20} {:>10.4}{flag}", p.effect, p.name, p.value);
+            let se = match p.std_error {
+                Some(_) if p.undetermined => {
+                    "  (not determined by the base runs: standard error wider than its range)".into()
+                }
+                Some(e) => format!(" ± {e:.4}"),
+                None => "  (standard error n/a)".into(),
+            };
+            let _ = writeln!(s, "  {:<18} {:<20} {:>10.4}{se}{flag}", p.effect, p.name, p.value);
         }
         if self.base_fit.kept_uncalibrated {
             let _ = writeln!(

@@ -21,6 +21,14 @@ fn jlu_road_gap_is_found_and_shrinks_on_held_out_trips() {
     };
     let r = diagnose(&input, &Config::default()).unwrap();
     assert_base_fit_physical(&r);
+    // 40 lab tests determine the base load: its standard error is well below its value.
+    let aux = r
+        .base_fit
+        .params
+        .iter()
+        .find(|p| p.effect == "aux_load")
+        .expect("aux_load in the base fit");
+    assert!(aux.std_error.unwrap() < 0.5 * aux.value, "{aux:?}");
     // A BEV has no engine decisions to compare.
     assert!(r.decisions.is_none());
     let secs = t0.elapsed().as_secs_f64();

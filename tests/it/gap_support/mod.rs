@@ -105,6 +105,13 @@ pub fn assert_base_fit_physical(r: &emsc::gap::report::Report) {
             p.name,
             p.value
         );
+        // Every fitted value carries a standard error; one wider than the
+        // whole range is flagged as not determined.
+        let se = p
+            .std_error
+            .unwrap_or_else(|| panic!("{} {}: no standard error", p.effect, p.name));
+        assert!(se.is_finite() && se >= 0.0, "{} {}: se {se}", p.effect, p.name);
+        assert_eq!(p.undetermined, se > hi - lo, "{} {}", p.effect, p.name);
     }
     assert!(
         r.base_fit.after.energy_rel_error_mean_abs <= r.base_fit.before.energy_rel_error_mean_abs,
