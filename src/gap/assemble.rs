@@ -29,6 +29,8 @@ pub(super) struct Findings {
     pub after_h: Vec<Sim>,
     /// Holdout runs replayed with per-run effects predicted from covariates.
     pub forecast: Option<super::forecast::Forecast>,
+    /// Effects selected but not kept, each with why.
+    pub dropped: Vec<String>,
     /// Holdout runs' parameters of the chosen effects.
     pub th_h: Thetas,
     /// Holdout runs' states after the linear subtraction of the chosen effects.
@@ -52,6 +54,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         after_t,
         after_h,
         forecast,
+        dropped,
         st_h,
         where_before,
         where_after,
@@ -208,6 +211,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         where_after,
         effects: eff_rep,
         selected: chosen_names,
+        dropped,
         gap: Gap {
             target: gap_t,
             holdout: gap_h,

@@ -229,13 +229,36 @@ pub fn diagnose_with(
         w: &w,
         iterations: cfg.refine_iterations,
     };
-    let mut th_t = Thetas::of(&sel);
-    refine(&fit, &inp.target, &fx_t, &mut th_t, true)?;
-    th_t.store(&mut sel);
+    // 5. How much: closed-loop re-runs with the chosen effects, cross-fitted.
+    // An effect whose closed-loop re-run widens the target's held-out gap
+    // is not kept (the last chosen goes first; the selection judged it
+    // linearised around the base replay).
+    let gap_before_t = energy::gap_set(&inp.target, &sims_t, inp.spec).energy_rel_error_mean_abs;
+    let mut dropped = Vec::new();
+    let (fit, th_t, after_t) = loop {
+        let fit = Fitting {
+            chosen: sel.chosen.iter().map(|e| e.effect).collect(),
+            ..fit
+        };
+        let mut th_t = Thetas::of(&sel);
+        refine(&fit, &inp.target, &fx_t, &mut th_t, true)?;
+        let after_t = replay_cross_fitted(&fit, &inp.target, &fx_t, &th_t)?;
+        let gap_after = energy::gap_set(&inp.target, &after_t, inp.spec).energy_rel_error_mean_abs;
+        // Wider beyond rounding (a tenth of the cut the selection counts as real).
+        if sel.chosen.is_empty() || gap_after <= gap_before_t + 0.1 * cfg.select.min_gap_cut {
+            th_t.store(&mut sel);
+            break (fit, th_t, after_t);
+        }
+        let last = sel.chosen.pop().expect("not empty");
+        dropped.push(format!(
+            "{} was not kept: the closed-loop re-run with it (and the effects chosen before it) widens the target's held-out gap {:.1} % → {:.1} %",
+            cat[last.effect].name(),
+            gap_before_t * 100.0,
+            gap_after * 100.0
+        ));
+    };
     let mut th_h = holdout::thetas(&fit, &sel, &mut st_h, &sig_h, &th_t);
     refine(&fit, &inp.holdout, &fx_h, &mut th_h, false)?;
-    // 5. How much: closed-loop re-runs with the chosen effects, cross-fitted.
-    let after_t = replay_cross_fitted(&fit, &inp.target, &fx_t, &th_t)?;
     let after_h = replay_cross_fitted(&fit, &inp.holdout, &fx_h, &th_h)?;
     // 5a. The forecast: the holdout runs with nothing of themselves used.
     let forecast = forecast::forecast(&fit, &th_t, &fx_h)?;
@@ -262,6 +285,7 @@ pub fn diagnose_with(
         after_t,
         after_h,
         forecast,
+        dropped,
         th_h,
         st_h,
         where_before,

@@ -184,6 +184,8 @@ pub struct Report {
     pub where_after: Vec<Share>,
     pub effects: Vec<EffectReport>,
     pub selected: Vec<String>,
+    /// Effects the selection chose but the closed-loop re-runs did not keep, with why.
+    pub dropped: Vec<String>,
     pub gap: Gap,
     /// Mean |relative error| on the holdout runs from the linearised predictions.
     pub linear_holdout_gap_after: f64,
@@ -465,6 +467,9 @@ impl Report {
                     let _ = writeln!(s, "    {}", r.text);
                 }
             }
+        }
+        for d in &self.dropped {
+            let _ = writeln!(s, "  {d}");
         }
         let _ = writeln!(s, "\n{}", self.verdict);
         s

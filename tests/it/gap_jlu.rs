@@ -202,3 +202,39 @@ fn the_forecast_uses_nothing_of_the_holdout_runs_energy() {
         e(fb)
     );
 }
+
+/// With a selection that names anything (no margin, no consistency test),
+/// effects that widen the gap in closed loop are dropped again, and what is
+/// kept never widens the target's held-out gap.
+#[test]
+fn an_effect_that_widens_the_gap_in_closed_loop_is_not_kept() {
+    let spec = spec("jlu_bev");
+    let make = factory("jlu_bev", &spec);
+    let m = map("jlu_bev");
+    let lab = runs("jlu_bev/lab_1hz", &m, |_| true);
+    let (base, target): (Vec<_>, Vec<_>) = lab.into_iter().enumerate().partition(|(i, _)| i % 2 == 0);
+    let input = Input {
+        spec: &spec,
+        make: &make,
+        base: base.into_iter().map(|x| x.1).collect(),
+        target: target.into_iter().map(|x| x.1).collect(),
+        holdout: vec![],
+    };
+    let mut cfg = Config::default();
+    cfg.select.margin = f64::NEG_INFINITY;
+    cfg.select.t_min = f64::NEG_INFINITY;
+    cfg.select.min_gap_cut = -1.0;
+    cfg.select.large_gain = f64::NEG_INFINITY;
+    let r = diagnose(&input, &cfg).unwrap();
+    println!("{}", r.to_text());
+    let t = &r.gap.target;
+    assert!(
+        t.after.energy_rel_error_mean_abs <= t.before.energy_rel_error_mean_abs + 1e-4,
+        "{:?}: {} -> {}",
+        r.selected,
+        t.before.energy_rel_error_mean_abs,
+        t.after.energy_rel_error_mean_abs
+    );
+    assert!(!r.dropped.is_empty(), "nothing dropped: {:?}", r.selected);
+    assert!(r.dropped.iter().all(|d| d.contains("widens")), "{:?}", r.dropped);
+}

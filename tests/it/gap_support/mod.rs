@@ -113,6 +113,15 @@ pub fn assert_base_fit_physical(r: &emsc::gap::report::Report) {
         assert!(se.is_finite() && se >= 0.0, "{} {}: se {se}", p.effect, p.name);
         assert_eq!(p.undetermined, se > hi - lo, "{} {}", p.effect, p.name);
     }
+    // No kept effect widens the target's held-out gap (closed-loop re-run).
+    let t = &r.gap.target;
+    assert!(
+        t.after.energy_rel_error_mean_abs <= t.before.energy_rel_error_mean_abs + 5e-4,
+        "selected {:?} widen the target gap {} -> {}",
+        r.selected,
+        t.before.energy_rel_error_mean_abs,
+        t.after.energy_rel_error_mean_abs
+    );
     assert!(
         r.base_fit.after.energy_rel_error_mean_abs <= r.base_fit.before.energy_rel_error_mean_abs,
         "base fit made it worse: {} -> {}",
