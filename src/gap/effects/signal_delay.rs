@@ -3,35 +3,17 @@
 //! simulated channels when delayed, visible only at the sample scale. A
 //! delay of several steps is far from linear in τ (the tangent −τ·ds/dt
 //! underrates it badly where the signal jumps), so the signature is the
-//! secant (delayed(s, τ*) − s)/τ* at the run's best delay τ* on a 0.1 s grid
-//! (the tangent when τ* is below half a step); the fit then scales it.
+//! secant (delayed(s, τ₀) − s)/τ₀ at a fixed τ₀ = 1 s (the tangent when the
+//! step is longer than 2 s); the fit scales it and the closed-loop
+//! refinement corrects what the secant misses. τ₀ is fixed, not searched on
+//! the run: a best delay found on the whole run would shape the regressor
+//! with the blocks (or the run) it is judged on.
 use super::EffectId;
 use super::*;
 use crate::gap::replay::delayed;
 
-/// Largest delay searched, s.
-const MAX_DELAY_S: f64 = 5.0;
-
-/// The delay (s) on a 0.1 s grid that best explains the residual m − s by
-/// delaying s.
-fn best_delay(m: &[f64], s: &[f64], dt: f64) -> f64 {
-    let e: Vec<f64> = m.iter().zip(s).map(|(a, b)| a - b).collect();
-    let steps = (MAX_DELAY_S / 0.1).round() as i64;
-    let sse = |tau: f64| -> f64 {
-        let d = delayed(s, tau / dt);
-        e.iter().zip(&d).zip(s).map(|((e, d), s)| (e - (d - s)).powi(2)).sum()
-    };
-    let mut best = (0.0, sse(0.0));
-    for i in -steps..=steps {
-        let tau = i as f64 * 0.1;
-        let x = sse(tau);
-        // Strictly better by a relative 1e-9, so ties keep the smaller delay.
-        if x < best.1 * (1.0 - 1e-9) {
-            best = (tau, x);
-        }
-    }
-    best.0
-}
+/// The delay the signature's secant is taken at, s.
+const SECANT_S: f64 = 1.0;
 
 pub struct SignalDelay;
 
@@ -61,11 +43,7 @@ impl Effect for SignalDelay {
     fn signature(&self, cx: &Ctx<'_>) -> Signature {
         let dt = cx.run.dt_s;
         let chans = [Channel::BatteryPower, Channel::FuelRate];
-        // The best delay from the first channel both logged and simulated.
-        let tau = chans
-            .iter()
-            .find_map(|c| Some(best_delay(cx.run.get(*c)?, cx.sim.ch.get(c)?, dt)))
-            .unwrap_or(0.0);
+        let tau = SECANT_S;
         let mut out = Vec::new();
         for c in chans {
             if let Some(x) = cx.sim.ch.get(&c) {
@@ -97,5 +75,48 @@ impl Effect for SignalDelay {
     /// A logger's latency: at most 3 s either way.
     fn base_bounds(&self) -> Vec<(f64, f64)> {
         vec![(-3.0, 3.0)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The signature reads the simulated channels only: two runs that differ
+    /// in everything measured give the same signature (a leak guard: a
+    /// signature searched on the measured residual would differ).
+    #[test]
+    fn the_signature_does_not_read_the_measured_data() {
+        let n: usize = 400;
+        let sim_p: Vec<f64> = (0..n).map(|k| ((k as f64) * 0.05).sin() * 20e3).collect();
+        let mut sim = Sim::default();
+        sim.ch.insert(Channel::BatteryPower, sim_p.clone());
+        let run = |lag: usize| {
+            let mut ch = std::collections::BTreeMap::new();
+            let m: Vec<f64> = (0..n).map(|k| sim_p[k.saturating_sub(lag)] * 1.1).collect();
+            ch.insert(Channel::BatteryPower, m);
+            Run {
+                name: format!("lag{lag}"),
+                dt_s: 0.5,
+                n,
+                channels: ch,
+                offset_s: 0.0,
+                key_off: vec![],
+                blocks: vec![],
+                coarse: vec![],
+                warnings: vec![],
+            }
+        };
+        let (a, b) = (run(0), run(6));
+        let cx = |r| Ctx {
+            run: r,
+            sim: &sim,
+            bp_pos: 1.0,
+            bp_neg: 1.0,
+            fuel_pos: 0.0,
+        };
+        let (sa, sb) = (SignalDelay.signature(&cx(&a)), SignalDelay.signature(&cx(&b)));
+        assert_eq!(sa, sb);
+        assert!(!sa.is_empty());
     }
 }
