@@ -1,7 +1,8 @@
 //! `--report DIR`: one HTML page with SVG plots (plotters): measured and
 //! simulated traces of each run over time, the residual share and the
-//! engine-decision disagreement as heat maps over speed × wheel power, and
-//! the energy error per run before and after.
+//! engine-decision disagreement as heat maps over speed × wheel power, the
+//! energy error per run before and after, and simulated against measured
+//! energy of every run.
 
 use super::report::{Report, TracePlot};
 use crate::plot::{err, esc, legend, range, svg, Res};
@@ -182,6 +183,47 @@ fn error_bars(rows: &[(String, Option<f64>, Option<f64>)], out: &mut String) -> 
     Ok(())
 }
 
+/// Simulated against measured energy of every run, one series per set:
+/// on the diagonal the model is right, the dashed lines are ±10 %.
+fn energy_scatter(sets: &[(&str, RGBColor, Vec<(f64, f64)>)], unit: &str, out: &mut String) -> Res {
+    let all = || sets.iter().flat_map(|(_, _, p)| p.iter().flat_map(|(a, b)| [*a, *b]));
+    let (lo, hi) = range(all().chain(std::iter::once(0.0)));
+    let root = SVGBackend::with_string(out, (W.min(640), 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut c = ChartBuilder::on(&root)
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(lo..hi, lo..hi)
+        .map_err(err)?;
+    c.configure_mesh()
+        .x_desc(format!("measured energy per run ({unit})"))
+        .y_desc(format!("simulated energy per run ({unit})"))
+        .draw()
+        .map_err(err)?;
+    c.draw_series(LineSeries::new([(lo, lo), (hi, hi)], BLACK.stroke_width(1)))
+        .map_err(err)?;
+    for k in [0.9, 1.1] {
+        c.draw_series(DashedLineSeries::new(
+            [(lo, lo * k), (hi, hi * k)],
+            4,
+            4,
+            BLACK.mix(0.4).stroke_width(1),
+        ))
+        .map_err(err)?;
+    }
+    for (name, col, pts) in sets {
+        let col = *col;
+        c.draw_series(pts.iter().map(|(m, s)| Circle::new((*m, *s), 4, col.filled())))
+            .map_err(err)?
+            .label(*name)
+            .legend(move |(x, y)| Circle::new((x + 8, y), 4, col.filled()));
+    }
+    legend(&mut c)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
 /// The page.
 pub fn page(r: &Report) -> String {
     let mut s = String::new();
@@ -255,6 +297,40 @@ pub fn page(r: &Report) -> String {
         .map(|(b, a)| (b.run.clone(), b.rel_error, a.rel_error))
         .collect();
     svg(&mut s, |o| error_bars(&rows, o));
+    s += "<h2>Simulated against measured energy per run</h2>";
+    let pts = |set: &super::report::GapSet| -> Vec<(f64, f64)> {
+        set.per_run
+            .iter()
+            .filter(|x| x.measured_kwh.is_finite() && x.simulated_kwh.is_finite())
+            .map(|x| (x.measured_kwh, x.simulated_kwh))
+            .collect()
+    };
+    let mut sets = vec![
+        (
+            "base runs, after the base fit",
+            RGBColor(127, 127, 127),
+            pts(&r.base_fit.after),
+        ),
+        (
+            "target, before the effects",
+            RGBColor(214, 39, 40),
+            pts(&r.gap.target.before),
+        ),
+        (
+            "target, after (cross-fitted)",
+            RGBColor(31, 119, 180),
+            pts(&r.gap.target.after),
+        ),
+    ];
+    if let Some(f) = &r.gap.holdout.forecast {
+        sets.push(("holdout, forecast", RGBColor(44, 160, 44), pts(f)));
+    }
+    let unit = if r.primary_channel == "battery_power" {
+        "kWh at the battery"
+    } else {
+        "kWh of fuel"
+    };
+    svg(&mut s, |o| energy_scatter(&sets, unit, o));
     let _ = writeln!(s, "<h2>Summary</h2><pre>{}</pre></body></html>", esc(&r.to_text()));
     s
 }
