@@ -185,7 +185,10 @@ fn error_bars(rows: &[(String, Option<f64>, Option<f64>)], out: &mut String) -> 
 
 /// Simulated against measured energy of every run, one series per set:
 /// on the diagonal the model is right, the dashed lines are ±10 %.
-fn energy_scatter(sets: &[(&str, RGBColor, Vec<(f64, f64)>)], unit: &str, out: &mut String) -> Res {
+/// One set of runs in the scatter: its label, colour and (measured, simulated) points.
+type PointSet<'a> = (&'a str, RGBColor, Vec<(f64, f64)>);
+
+fn energy_scatter(sets: &[PointSet<'_>], unit: &str, out: &mut String) -> Res {
     let all = || sets.iter().flat_map(|(_, _, p)| p.iter().flat_map(|(a, b)| [*a, *b]));
     let (lo, hi) = range(all().chain(std::iter::once(0.0)));
     let root = SVGBackend::with_string(out, (W.min(640), 520)).into_drawing_area();
