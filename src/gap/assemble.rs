@@ -36,6 +36,8 @@ pub(super) struct Findings {
     /// Holdout runs' states after the linear subtraction of the chosen effects.
     pub st_h: Vec<RunState>,
     pub where_before: Vec<Share>,
+    /// Per target run, its own largest residual shares.
+    pub where_per_run: Vec<super::report::RunWhere>,
     /// Where the replayed strategy's engine decisions differ from the car's.
     pub decisions: Option<super::decisions::Decisions>,
     /// The `strategy` effect, when the strategy marks values `fit`.
@@ -55,6 +57,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         after_h,
         forecast,
         dropped,
+        where_per_run,
         st_h,
         where_before,
         where_after,
@@ -206,6 +209,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
             kept_uncalibrated,
         },
         r#where: where_before,
+        where_per_run,
         decisions,
         strategy,
         where_after,

@@ -128,6 +128,31 @@ fn known_fx(runs: &[Run], fx: &RunEffects, cfg: &Config) -> Vec<RunEffects> {
 }
 
 /// Where the residual of `runs` replayed as `sims` sits.
+/// Per target run: its own largest residual shares (the bins of the
+/// dimension that explains most of that run's residual).
+fn localise_per_run(runs: &[Run], sims: &[Sim]) -> Vec<report::RunWhere> {
+    runs.iter()
+        .zip(sims)
+        .map(|(r, s)| {
+            let shares = localise(std::slice::from_ref(r), std::slice::from_ref(s));
+            let prim = residual::primary(r, s).map(|c| c.name().to_string());
+            // Bins that hold much more (or less) of the residual than of the
+            // time; a bin that is nearly all of the run says nothing.
+            let excess = |w: &r#where::Share| (w.share_of_error - w.share_of_time).abs();
+            let mut own: Vec<r#where::Share> = shares
+                .into_iter()
+                .filter(|w| Some(&w.channel) == prim.as_ref() && w.dimension != "time_window" && w.share_of_time < 0.95)
+                .collect();
+            own.sort_by(|a, b| excess(b).total_cmp(&excess(a)));
+            own.truncate(3);
+            report::RunWhere {
+                run: r.name.clone(),
+                shares: own,
+            }
+        })
+        .collect()
+}
+
 fn localise(runs: &[Run], sims: &[Sim]) -> Vec<r#where::Share> {
     let res: Vec<_> = runs.iter().zip(sims).map(|(r, s)| residual::residuals(r, s)).collect();
     r#where::localise(
@@ -209,6 +234,7 @@ pub fn diagnose_with(
     let (mut st_h, sig_h) = states_and_signatures(&inp.holdout, &sims_h, &cat, &w)?;
     // 3. Where (before), with the engine decisions where the split is the strategy's.
     let where_before = localise(&inp.target, &sims_t);
+    let where_per_run = localise_per_run(&inp.target, &sims_t);
     let idle = inp
         .spec
         .engine
@@ -286,6 +312,7 @@ pub fn diagnose_with(
         after_h,
         forecast,
         dropped,
+        where_per_run,
         th_h,
         st_h,
         where_before,

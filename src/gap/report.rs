@@ -64,6 +64,16 @@ impl GapSet {
     }
 }
 
+/// One target run's largest residual shares, before the effects (where
+/// that run's own gap sits).
+#[derive(Clone, Debug, Serialize)]
+pub struct RunWhere {
+    pub run: String,
+    /// At most three bins of the run's primary channel, those whose share of
+    /// the residual differs most from their share of the time first.
+    pub shares: Vec<super::r#where::Share>,
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct GapPair {
     pub before: GapSet,
@@ -174,6 +184,7 @@ pub struct Report {
     pub known_input: bool,
     pub base_fit: BaseFit,
     pub r#where: Vec<Share>,
+    pub where_per_run: Vec<RunWhere>,
     /// The decision channel: where the replayed strategy's engine on/off
     /// differs from the car's (`None` without logged engine speed, or with
     /// `--measured-split`, where the car's is imposed).
@@ -337,6 +348,52 @@ impl Report {
                 })
                 .collect();
             let _ = writeln!(s, "  {:<20} {}", d, parts.join("; "));
+        }
+        // Per run: the runs with the largest gaps first, at most 12 (all in the JSON).
+        let mut runs: Vec<(&RunWhere, f64)> = self
+            .where_per_run
+            .iter()
+            .map(|w| {
+                let e = self
+                    .gap
+                    .target
+                    .before
+                    .per_run
+                    .iter()
+                    .find(|g| g.run == w.run)
+                    .and_then(|g| g.rel_error)
+                    .unwrap_or(0.0);
+                (w, e)
+            })
+            .filter(|(w, _)| !w.shares.is_empty())
+            .collect();
+        runs.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+        if !runs.is_empty() {
+            let _ = writeln!(
+                s,
+                "\nwhere, per run (largest gaps first{}; each run's own residual):",
+                if runs.len() > 12 {
+                    format!(", 12 of {}, all in the JSON", runs.len())
+                } else {
+                    String::new()
+                }
+            );
+            for (w, e) in runs.iter().take(12) {
+                let parts: Vec<String> = w
+                    .shares
+                    .iter()
+                    .map(|x| {
+                        format!(
+                            "{} {}: {:+.0} % of it in {:.0} % of the time",
+                            x.dimension,
+                            x.bin.trim(),
+                            x.share_of_error * 100.0,
+                            x.share_of_time * 100.0
+                        )
+                    })
+                    .collect();
+                let _ = writeln!(s, "  {:<20} gap {:+5.1} %: {}", w.run, e * 100.0, parts.join("; "));
+            }
         }
         if let Some(d) = &self.decisions {
             let _ = writeln!(

@@ -87,6 +87,13 @@ fn jlu_road_gap_is_found_and_shrinks_on_held_out_trips() {
     assert!(j["gap"]["target"].get("forecast").is_none());
     assert!(j["forecast_relations"][0]["text"].is_string());
     assert!(j["where"][0]["share_of_error"].is_number());
+    // Where, per run: every target run, each with its own bins.
+    assert_eq!(r.where_per_run.len(), r.runs.target.len());
+    assert!(r
+        .where_per_run
+        .iter()
+        .all(|w| w.shares.len() <= 3 && w.shares.iter().all(|x| x.share_of_time < 0.95)));
+    assert!(j["where_per_run"][0]["shares"].is_array());
     assert!(j["effects"][0]["per_run"].is_array());
 }
 
