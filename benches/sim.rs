@@ -6,6 +6,9 @@
 //!   is allocated once, so the figure is the step loop, not page faults.
 //! * `wltc3b_dt0.1_alloc`: [`emsc::sim::simulate`] as `emsc run` calls it,
 //!   including the fresh trace allocation.
+//! * `wltc3b_dt0.1_ems`: the product's path: each vehicle's own compiled
+//!   `.ems` strategy (set up by [`emsc::setup::load`] exactly as `emsc run`
+//!   does) in the VM, through [`emsc::sim::simulate`].
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use emsc::hcu::Controller;
 
@@ -63,5 +66,39 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The vehicle and its default strategy, set up as `emsc run` sets them up.
+fn setup(stem: &str) -> emsc::setup::Setup {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let vpath = root.join("vehicles").join(format!("{stem}.ron"));
+    let read = |p: &std::path::Path| {
+        emsc::diag::SourceFile::new(p.display().to_string(), std::fs::read_to_string(p).unwrap())
+    };
+    let vehicle = emsc::setup::Vehicle::parse(read(&vpath)).unwrap();
+    let strategy = read(&vehicle.default_strategy_path(&vpath));
+    let opts = emsc::setup::SetupOptions {
+        dt_s: 0.1,
+        ..Default::default()
+    };
+    emsc::setup::load(vehicle, strategy, &opts).unwrap()
+}
+
+fn bench_ems(c: &mut Criterion) {
+    let cyc = emsc::cycle::bundled("wltc3b").unwrap().resample(0.1).unwrap();
+    let opts = emsc::sim::SimOptions::default();
+    let mut g = c.benchmark_group("wltc3b_dt0.1_ems");
+    g.throughput(Throughput::Elements(cyc.n as u64));
+    for stem in STEMS {
+        let s = setup(stem);
+        g.bench_function(stem, |b| {
+            b.iter(|| {
+                let mut vm = s.controller();
+                let r = emsc::sim::simulate(&s.plant, &cyc, &mut vm, &opts);
+                std::hint::black_box(r.summary.fuel_g)
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_ems);
 criterion_main!(benches);
