@@ -70,9 +70,8 @@ fn bench(c: &mut Criterion) {
 fn setup(stem: &str) -> emsc::setup::Setup {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let vpath = root.join("vehicles").join(format!("{stem}.ron"));
-    let read = |p: &std::path::Path| {
-        emsc::diag::SourceFile::new(p.display().to_string(), std::fs::read_to_string(p).unwrap())
-    };
+    let read =
+        |p: &std::path::Path| emsc::diag::SourceFile::new(p.display().to_string(), std::fs::read_to_string(p).unwrap());
     let vehicle = emsc::setup::Vehicle::parse(read(&vpath)).unwrap();
     let strategy = read(&vehicle.default_strategy_path(&vpath));
     let opts = emsc::setup::SetupOptions {

@@ -12,8 +12,14 @@ fn fmt_num(x: f64) -> String {
     if x == x.trunc() && x.abs() < 1e15 {
         format!("{x:.1}")
     } else {
+        // Six decimals at most, trailing zeros dropped, never a bare `12.`.
         let s = format!("{x:.6}");
-        s.trim_end_matches('0').to_string()
+        let s = s.trim_end_matches('0');
+        if s.ends_with('.') {
+            format!("{s}0")
+        } else {
+            s.to_string()
+        }
     }
 }
 

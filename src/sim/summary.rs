@@ -81,10 +81,16 @@ impl Summary {
             "electric energy",
             format!("{:.2} kWh/100km", self.elec_kwh_per_100km),
         );
+        // A car without traction battery has no SOC to show (all its SOC figures are 0).
+        let no_battery = self.soc_start_pct == 0.0 && self.soc_end_pct == 0.0 && self.soc_true_start_pct == 0.0;
         row(
             &mut s,
             "SOC start → end",
-            format!("{:.1} → {:.1} %", self.soc_start_pct, self.soc_end_pct),
+            if no_battery {
+                "— (no traction battery)".to_string()
+            } else {
+                format!("{:.1} → {:.1} %", self.soc_start_pct, self.soc_end_pct)
+            },
         );
         row(&mut s, "engine starts", format!("{}", self.engine_starts));
         let _ = writeln!(s, "  time share by mode:");
