@@ -71,3 +71,18 @@ fn vehicle_md_plausible_ranges_match_the_validator() {
         "docs/vehicle.md: the plausible ranges differ from src/vehicle/plausible.rs; run `EMSC_BLESS=1 cargo test docs`"
     );
 }
+
+/// docs/outputs.md describes every trace column.
+#[test]
+fn outputs_md_names_every_trace_column() {
+    let doc = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/outputs.md")).unwrap();
+    let missing: Vec<&str> = emsc::sim::trace::NAMES
+        .iter()
+        .copied()
+        .filter(|n| !doc.contains(&format!("`{n}`")))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "docs/outputs.md does not name the trace columns {missing:?}"
+    );
+}

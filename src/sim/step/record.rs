@@ -57,7 +57,10 @@ impl Outcome<'_> {
 }
 
 impl Plant {
-    /// Trace row `k`: the state at the start of the step, the actions over it.
+    /// Trace row `k`, written after step `k` is applied: time, speeds and
+    /// gear as at the start of the step, the actions over it, and the
+    /// integrated states (distance, SOC, energies, temperatures) at its end
+    /// (docs/outputs.md lists which column is which).
     #[inline(always)]
     pub(super) fn record_row(
         &self,
