@@ -142,7 +142,13 @@ pub fn main(a: RunArgs) -> ExitCode {
         let _ = std::io::stdout().write_all(out.as_bytes());
         return ExitCode::SUCCESS;
     }
-    let r = simulate(plant, &sampled, ctrl, &SimOptions::default());
+    // The summary needs no trace: keep one only when it is written, so a
+    // long run's memory does not grow with its length.
+    let sim_opts = SimOptions {
+        record_trace: a.trace.is_some(),
+        ..Default::default()
+    };
+    let r = simulate(plant, &sampled, ctrl, &sim_opts);
     if let Some(path) = &a.trace {
         let f = match std::fs::File::create(path) {
             Ok(f) => f,

@@ -163,7 +163,7 @@ pub enum CycleError {
     #[error("cycle `{name}`: {duration_s} s at dt = {dt_s} s is {} steps, more than the limit of {limit}", (.duration_s / .dt_s).round())]
     #[diagnostic(
         code(emsc::cycle::too_many_samples),
-        help("each step is kept in memory (≈ 400 bytes); use a larger --dt, or split the cycle or log into parts")
+        help("the sampled cycle (and with --trace every step, ≈ 400 bytes a step) is kept in memory; use a larger --dt, or split the cycle or log into parts")
     )]
     TooManySamples {
         /// Cycle name.

@@ -41,11 +41,18 @@ pub const STEP_RANGE_S: std::ops::RangeInclusive<f64> = 0.001..=1.0;
 pub struct SimOptions {
     /// User-selected drive mode handed to the HCU: 0 Hybrid, 1 EV, 2 E-Save, 3 Charge.
     pub user_mode: f64,
+    /// Keep the per-step trace (≈ 400 bytes a step). Off, a run's memory does
+    /// not grow with its length: the summary is built from running tallies,
+    /// bit-identical either way.
+    pub record_trace: bool,
 }
 
 impl Default for SimOptions {
     fn default() -> Self {
-        SimOptions { user_mode: 0.0 }
+        SimOptions {
+            user_mode: 0.0,
+            record_trace: true,
+        }
     }
 }
 
@@ -70,6 +77,8 @@ pub struct Simulation<'a> {
     tally: Tally,
     inputs: HcuInputs,
     outputs: HcuOutputs,
+    /// Steps of the run (the trace's rows when it is recorded).
+    steps: usize,
     done: usize,
 }
 
@@ -100,7 +109,7 @@ impl<'a> Simulation<'a> {
             .min(cycle.grade_rad.len())
             .min(cycle.gear.len())
             .min(cycle.phase.len());
-        trace.reshape(n, machines);
+        trace.reshape(if opts.record_trace { n } else { 0 }, machines);
         Simulation {
             plant,
             cycle,
@@ -112,6 +121,7 @@ impl<'a> Simulation<'a> {
             tally: Tally::new(cycle.phases.len().max(1)),
             inputs: HcuInputs::default(),
             outputs: HcuOutputs::default(),
+            steps: n,
             done: 0,
         }
     }
@@ -137,18 +147,19 @@ impl<'a> Simulation<'a> {
             return;
         }
         let user_mode = self.opts.user_mode;
-        for k in self.done..self.trace.n {
+        let record = self.opts.record_trace;
+        for k in self.done..self.steps {
             let io = step::StepIo {
                 st: &mut self.state,
                 inputs: &mut self.inputs,
                 outputs: &mut self.outputs,
-                trace: &mut self.trace,
+                trace: if record { Some(&mut self.trace) } else { None },
                 flows: &mut self.flows,
                 tally: &mut self.tally,
             };
             self.plant.step(&self.prep, k, self.cycle, controller, user_mode, io);
         }
-        self.done = self.trace.n;
+        self.done = self.steps;
     }
 
     /// The trace so far (rows of the steps run).
@@ -190,7 +201,7 @@ impl<'a> Simulation<'a> {
         };
         let d_kin = 0.5 * p.body.m_eq_kg * st.v * st.v;
         let audit = EnergyAudit::from_flows(&self.flows, d_chem, -st.deficit12_j, d_kin);
-        let dur = self.trace.n as f64 * c.dt_s;
+        let dur = self.steps as f64 * c.dt_s;
         let mut time_share = std::collections::BTreeMap::new();
         let mut energy_by_mode = std::collections::BTreeMap::new();
         for m in Mode::ALL {

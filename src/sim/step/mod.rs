@@ -46,7 +46,8 @@ pub(crate) struct StepIo<'a> {
     pub st: &'a mut State,
     pub inputs: &'a mut HcuInputs,
     pub outputs: &'a mut HcuOutputs,
-    pub trace: &'a mut Trace,
+    /// `None`: the run keeps no trace (`SimOptions::record_trace`).
+    pub trace: Option<&'a mut Trace>,
     pub flows: &'a mut Flows,
     pub tally: &'a mut Tally,
 }
@@ -124,6 +125,8 @@ impl Plant {
         // Flows, tallies and the trace row.
         self.record_flows(io.flows, &out, &bp);
         out.tally(io.tally, &bp, cyc.phase[k]);
-        self.record_row(pre, k, st, &out, &bp, io.trace);
+        if let Some(trace) = io.trace {
+            self.record_row(pre, k, st, &out, &bp, trace);
+        }
     }
 }

@@ -117,7 +117,10 @@ pub fn run_vm(
         &setup.plant,
         &sampled,
         &mut setup.controller(),
-        &emsc::sim::SimOptions { user_mode: o.user_mode },
+        &emsc::sim::SimOptions {
+            user_mode: o.user_mode,
+            ..Default::default()
+        },
     )
 }
 
