@@ -17,6 +17,7 @@ pub mod lower;
 pub mod measured;
 pub mod physics;
 pub mod plot;
+pub mod run_report;
 pub mod sema;
 pub mod setup;
 pub mod sim;

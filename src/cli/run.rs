@@ -59,6 +59,10 @@ pub struct RunArgs {
     /// WLTP OVC: at most this many charge-depleting cycles, confirmation cycle included (2..=50).
     #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u16).range(2..=50))]
     pub max_cycles: u16,
+    /// Write an HTML page with the run's plots (speed, SOC, torque split,
+    /// modes, cumulative fuel and battery energy) and its summary.
+    #[arg(long, value_name = "FILE.html")]
+    pub report: Option<std::path::PathBuf>,
     /// Report an energy audit that does not close (residual over 0.5 %) as a
     /// warning instead of failing the run.
     #[arg(long)]
@@ -145,7 +149,7 @@ pub fn main(a: RunArgs) -> ExitCode {
     // The summary needs no trace: keep one only when it is written, so a
     // long run's memory does not grow with its length.
     let sim_opts = SimOptions {
-        record_trace: a.trace.is_some(),
+        record_trace: a.trace.is_some() || a.report.is_some(),
         ..Default::default()
     };
     let r = simulate(plant, &sampled, ctrl, &sim_opts);
@@ -176,6 +180,12 @@ pub fn main(a: RunArgs) -> ExitCode {
     let _ = std::io::stdout().write_all(out.as_bytes());
     if let Some(path) = &a.trace {
         eprintln!("trace written to {}", path.display());
+    }
+    if let Some(path) = &a.report {
+        match std::fs::write(path, emsc::run_report::page(&r.summary, &r.trace)) {
+            Ok(()) => eprintln!("report written to {}", path.display()),
+            Err(e) => return report(miette::miette!("cannot write report `{}`: {e}", path.display())),
+        }
     }
     for f in &checks.findings {
         eprintln!("warning: {f}");

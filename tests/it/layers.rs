@@ -38,8 +38,9 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ),
     // Measured runs: column maps and the import of logs.
     ("measured", &["cycle", "units"]),
-    // The reports' shared plot helpers.
+    // The reports' shared plot helpers, and the run report.
     ("plot", &[]),
+    ("run_report", &["plot", "sim"]),
     (
         "gap",
         &[

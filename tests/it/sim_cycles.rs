@@ -56,3 +56,19 @@ fn a_run_checks_its_audit_its_following_and_its_numbers() {
     s.phases[2].co2_g_per_km = f64::NAN;
     assert_eq!(s.checks().non_finite, ["phases[2].co2_g_per_km"]);
 }
+
+/// The run report draws each of its plots (a failed plot says so on the page).
+#[test]
+fn the_run_report_draws_every_plot() {
+    let r = common::run("v2_p0p2_phev", "wltc3b", 0.5);
+    let page = emsc::run_report::page(&r.summary, &r.trace);
+    assert_eq!(
+        page.matches("<svg").count(),
+        6,
+        "speed, SOC, torque, modes, fuel, battery"
+    );
+    assert!(!page.contains("plot failed"));
+    for h in ["Speed", "State of charge", "Torque split", "Modes", "Cumulative fuel"] {
+        assert!(page.contains(h), "{h}");
+    }
+}

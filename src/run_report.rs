@@ -1,0 +1,239 @@
+//! `emsc run --report FILE.html`: one HTML page with what an engineer looks
+//! at first in a run: speed against the cycle, SOC, engine and machine
+//! torque, the modes, cumulative fuel and battery energy, and the summary.
+
+use crate::plot::{err, esc, legend, range, svg, Res};
+use crate::sim::summary::Summary;
+use crate::sim::trace::{col, MachineColumns, Trace};
+use plotters::prelude::*;
+use std::fmt::Write;
+
+const W: u32 = 960;
+/// Most points a line is drawn with (a 1 ms run has millions of steps).
+const MAX_POINTS: usize = 3000;
+
+/// One line of a chart: label, colour and values per step.
+struct Line<'a> {
+    label: &'a str,
+    colour: RGBColor,
+    values: Vec<f64>,
+}
+
+const BLUE: RGBColor = RGBColor(31, 119, 180);
+const RED: RGBColor = RGBColor(214, 39, 40);
+const GREEN: RGBColor = RGBColor(44, 160, 44);
+const GREY: RGBColor = RGBColor(127, 127, 127);
+
+/// Lines over time (min) with a labelled value axis.
+fn chart(lines: &[Line<'_>], dt_s: f64, y_desc: &str, out: &mut String) -> Res {
+    let n = lines.iter().map(|l| l.values.len()).max().unwrap_or(0).max(2);
+    let t1 = (n - 1) as f64 * dt_s / 60.0;
+    let (y0, y1) = range(lines.iter().flat_map(|l| l.values.iter().copied()));
+    let root = SVGBackend::with_string(out, (W, 260)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut c = ChartBuilder::on(&root)
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t1, y0..y1)
+        .map_err(err)?;
+    c.configure_mesh()
+        .x_desc("time (min)")
+        .y_desc(y_desc)
+        .draw()
+        .map_err(err)?;
+    let step = (n / MAX_POINTS).max(1);
+    for l in lines {
+        let colour = l.colour;
+        c.draw_series(LineSeries::new(
+            (0..l.values.len())
+                .step_by(step)
+                .map(|i| (i as f64 * dt_s / 60.0, l.values[i])),
+            colour.stroke_width(1),
+        ))
+        .map_err(err)?
+        .label(l.label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], colour.stroke_width(2)));
+    }
+    legend(&mut c)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Time share of each mode as horizontal bars, %.
+fn modes(s: &Summary, out: &mut String) -> Res {
+    let rows: Vec<(&String, f64)> = s
+        .time_share
+        .iter()
+        .filter(|(_, x)| **x > 0.0)
+        .map(|(m, x)| (m, *x))
+        .collect();
+    let n = rows.len().max(1);
+    let root = SVGBackend::with_string(out, (W, (40 + 24 * n) as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut c = ChartBuilder::on(&root)
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(120)
+        .build_cartesian_2d(0.0..100.0, 0.0..n as f64)
+        .map_err(err)?;
+    let names: Vec<String> = rows.iter().map(|(m, _)| m.to_string()).collect();
+    let yl = |y: &f64| {
+        let j = (y - 0.5).round();
+        if j >= 0.0 && (j as usize) < names.len() && (y - 0.5 - j).abs() < 1e-6 {
+            names[j as usize].clone()
+        } else {
+            String::new()
+        }
+    };
+    c.configure_mesh()
+        .y_labels(2 * n + 1)
+        .y_label_formatter(&yl)
+        .x_desc("share of the time (%)")
+        .draw()
+        .map_err(err)?;
+    for (j, (_, x)) in rows.iter().enumerate() {
+        let y = j as f64;
+        c.draw_series(std::iter::once(Rectangle::new(
+            [(0.0, y + 0.2), (x * 100.0, y + 0.8)],
+            BLUE.filled(),
+        )))
+        .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Running sum of `rate` × dt.
+fn cumulative(rate: &[f64], dt_s: f64, scale: f64) -> Vec<f64> {
+    let mut acc = 0.0;
+    rate.iter()
+        .map(|r| {
+            acc += r * dt_s * scale;
+            acc
+        })
+        .collect()
+}
+
+/// The page for one run. `trace` must hold the run's steps.
+pub fn page(s: &Summary, trace: &Trace) -> String {
+    let dt = s.dt_s;
+    let c = |k: usize| trace.column(k).to_vec();
+    let mut out = String::new();
+    let _ = write!(
+        out,
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>emsc run: {v} on {cy}</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} pre{{background:#f4f4f4;padding:8px;white-space:pre-wrap}}</style></head><body>",
+        v = esc(&s.vehicle),
+        cy = esc(&s.cycle)
+    );
+    let _ = write!(
+        out,
+        "<h1>emsc run — {} on {}</h1><p>{:.3} km in {:.0} s at dt {} s: fuel {:.1} g ({:.2} l/100 km, CO2 {:.1} g/km), SOC {:.1} → {:.1} %, {} engine starts.</p>",
+        esc(&s.vehicle),
+        esc(&s.cycle),
+        s.distance_km,
+        s.duration_s,
+        s.dt_s,
+        s.fuel_g,
+        s.fuel_l_per_100km,
+        s.co2_g_per_km,
+        s.soc_start_pct,
+        s.soc_end_pct,
+        s.engine_starts
+    );
+    out += "<h2>Speed: the cycle and the car</h2>";
+    svg(&mut out, |o| {
+        chart(
+            &[
+                Line {
+                    label: "target",
+                    colour: GREY,
+                    values: c(col::TARGET_SPEED_KMH),
+                },
+                Line {
+                    label: "vehicle",
+                    colour: BLUE,
+                    values: c(col::SPEED_KMH),
+                },
+            ],
+            dt,
+            "speed (km/h)",
+            o,
+        )
+    });
+    out += "<h2>State of charge</h2>";
+    svg(&mut out, |o| {
+        chart(
+            &[
+                Line {
+                    label: "displayed SOC",
+                    colour: GREEN,
+                    values: c(col::SOC_PCT),
+                },
+                Line {
+                    label: "true SOC",
+                    colour: GREY,
+                    values: c(col::SOC_TRUE_PCT),
+                },
+            ],
+            dt,
+            "SOC (%)",
+            o,
+        )
+    });
+    out += "<h2>Torque split</h2>";
+    let mut torques = vec![Line {
+        label: "engine",
+        colour: RED,
+        values: c(col::ENGINE_TORQUE_NM),
+    }];
+    match trace.machines {
+        MachineColumns::Both => {
+            torques.push(Line {
+                label: "P0 machine",
+                colour: GREEN,
+                values: c(col::P0_TORQUE_NM),
+            });
+            torques.push(Line {
+                label: "P2 machine",
+                colour: BLUE,
+                values: c(col::P2_TORQUE_NM),
+            });
+        }
+        MachineColumns::Single { p2 } => torques.push(Line {
+            label: if p2 { "P2 machine" } else { "P0 machine" },
+            colour: BLUE,
+            values: c(if p2 { col::P2_TORQUE_NM } else { col::P0_TORQUE_NM }),
+        }),
+    }
+    svg(&mut out, |o| chart(&torques, dt, "shaft torque (N·m)", o));
+    out += "<h2>Modes</h2>";
+    svg(&mut out, |o| modes(s, o));
+    out += "<h2>Cumulative fuel and battery energy</h2>";
+    svg(&mut out, |o| {
+        chart(
+            &[Line {
+                label: "fuel (g)",
+                colour: RED,
+                values: cumulative(trace.column(col::FUEL_RATE_GPS), dt, 1.0),
+            }],
+            dt,
+            "fuel since the start (g)",
+            o,
+        )
+    });
+    svg(&mut out, |o| {
+        chart(
+            &[Line {
+                label: "battery energy used (kWh, discharge +)",
+                colour: BLUE,
+                values: c(col::BATTERY_ENERGY_USED_KWH),
+            }],
+            dt,
+            "battery energy used (kWh)",
+            o,
+        )
+    });
+    let _ = writeln!(out, "<h2>Summary</h2><pre>{}</pre></body></html>", esc(&s.to_text()));
+    out
+}
