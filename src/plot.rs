@@ -53,3 +53,17 @@ pub fn legend<'b: 'a, 'a>(c: &mut Chart<'a, 'b>) -> Res {
         .draw()
         .map_err(err)
 }
+
+/// The label formatter of a horizontal bar chart whose row `j` spans
+/// `j..j + 1` on the y axis: `names[j]` at each row's middle, nothing
+/// elsewhere (draw the mesh with `y_labels(2 * n + 1)`).
+pub fn row_labels(names: &[String]) -> impl Fn(&f64) -> String + '_ {
+    move |y: &f64| {
+        let j = (y - 0.5).round();
+        if j >= 0.0 && (j as usize) < names.len() && (y - 0.5 - j).abs() < 1e-6 {
+            names[j as usize].clone()
+        } else {
+            String::new()
+        }
+    }
+}

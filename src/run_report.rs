@@ -2,7 +2,7 @@
 //! at first in a run: speed against the cycle, SOC, engine and machine
 //! torque, the modes, cumulative fuel and battery energy, and the summary.
 
-use crate::plot::{err, esc, legend, range, svg, Res};
+use crate::plot::{err, esc, legend, range, row_labels, svg, Res};
 use crate::sim::summary::Summary;
 use crate::sim::trace::{col, MachineColumns, Trace};
 use plotters::prelude::*;
@@ -78,14 +78,7 @@ fn modes(s: &Summary, out: &mut String) -> Res {
         .build_cartesian_2d(0.0..100.0, 0.0..n as f64)
         .map_err(err)?;
     let names: Vec<String> = rows.iter().map(|(m, _)| m.to_string()).collect();
-    let yl = |y: &f64| {
-        let j = (y - 0.5).round();
-        if j >= 0.0 && (j as usize) < names.len() && (y - 0.5 - j).abs() < 1e-6 {
-            names[j as usize].clone()
-        } else {
-            String::new()
-        }
-    };
+    let yl = row_labels(&names);
     c.configure_mesh()
         .y_labels(2 * n + 1)
         .y_label_formatter(&yl)

@@ -130,16 +130,7 @@ fn std_errors(
         let mut a = nalgebra::DMatrix::<f64>::zeros(p, p);
         let (mut sse, mut n) = (0.0, 0usize);
         for ((r, s), rs) in base.iter().zip(&cur.sims).zip(&states) {
-            let mut sig: Sig = rs.chans.iter().map(|_| Vec::new()).collect();
-            for &j in &group {
-                let sj = aligned_sig(cat[j].as_ref(), r, s, &rs.chans);
-                for (ci, cols) in sig.iter_mut().enumerate() {
-                    match &sj {
-                        Some(x) => cols.extend(x[ci].iter().cloned()),
-                        None => cols.extend(std::iter::repeat_n(Vec::new(), cat[j].params().len())),
-                    }
-                }
-            }
+            let sig = group_sig(cat, r, s, rs, &group);
             let l = ((window_s / rs.dt).round() as usize).max(1);
             for st in stats(rs, &sig, p, l) {
                 a += &st.a;
@@ -190,6 +181,22 @@ fn increment_bounds(cat: &[Box<dyn Effect>], cur: &[(usize, Vec<f64>)], group: &
         .collect()
 }
 
+/// The signature columns of a group of effects on one run, in the group's
+/// parameter order (empty columns where an effect has no signature).
+fn group_sig(cat: &[Box<dyn Effect>], r: &Run, s: &Sim, rs: &RunState, group: &[usize]) -> Sig {
+    let mut sig: Sig = rs.chans.iter().map(|_| Vec::new()).collect();
+    for &j in group {
+        let sj = aligned_sig(cat[j].as_ref(), r, s, &rs.chans);
+        for (ci, cols) in sig.iter_mut().enumerate() {
+            match &sj {
+                Some(x) => cols.extend(x[ci].iter().cloned()),
+                None => cols.extend(std::iter::repeat_n(Vec::new(), cat[j].params().len())),
+            }
+        }
+    }
+    sig
+}
+
 /// θ of a group of effects fitted jointly on windows of `window_s`, and the
 /// in-sample SSE it removes.
 fn fit_group(
@@ -208,16 +215,7 @@ fn fit_group(
         .zip(sims)
         .zip(states)
         .map(|((r, s), rs)| {
-            let mut sig: Sig = rs.chans.iter().map(|_| Vec::new()).collect();
-            for &j in group {
-                let sj = aligned_sig(cat[j].as_ref(), r, s, &rs.chans);
-                for (ci, cols) in sig.iter_mut().enumerate() {
-                    match &sj {
-                        Some(x) => cols.extend(x[ci].iter().cloned()),
-                        None => cols.extend(std::iter::repeat_n(Vec::new(), cat[j].params().len())),
-                    }
-                }
-            }
+            let sig = group_sig(cat, r, s, rs, group);
             stats(rs, &sig, p, ((window_s / rs.dt).round() as usize).max(1))
         })
         .collect();

@@ -5,7 +5,7 @@
 //! energy of every run.
 
 use super::report::{Report, TracePlot};
-use crate::plot::{err, esc, legend, range, svg, Res};
+use crate::plot::{err, esc, legend, range, row_labels, svg, Res};
 use plotters::prelude::*;
 use std::fmt::Write;
 
@@ -152,14 +152,7 @@ fn error_bars(rows: &[(String, Option<f64>, Option<f64>)], out: &mut String) -> 
         .y_label_area_size(220)
         .build_cartesian_2d(-mx..mx, 0.0..n as f64)
         .map_err(err)?;
-    let yl = |y: &f64| {
-        let j = (y - 0.5).round();
-        if j >= 0.0 && (j as usize) < names.len() && (y - 0.5 - j).abs() < 1e-6 {
-            names[j as usize].clone()
-        } else {
-            String::new()
-        }
-    };
+    let yl = row_labels(&names);
     c.configure_mesh()
         .y_labels(2 * n + 1)
         .y_label_formatter(&yl)

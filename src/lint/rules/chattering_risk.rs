@@ -135,9 +135,21 @@ fn one_shared_threshold<'a>(p: &'a Program, up: &'a HExpr, down: &'a HExpr) -> O
     if uses_timing(p, up) || uses_timing(p, down) {
         return None;
     }
-    let (a1, op1, b1) = comparison(p, up, false, 0)?;
-    let (a2, op2, b2) = comparison(p, down, false, 0)?;
-    // Orient the second like the first: the same quantity on the left.
+    let (a1, b1, op1, op2) = one_comparison_pair(p, up, down)?;
+    // Which side is the quantity does not matter for the deadband.
+    no_deadband(op1, 0.0, op2, 0.0).then_some((a1, b1))
+}
+
+/// Two guards that each compare the same two non-constant expressions:
+/// (left side, right side, the first's operator, the second's operator
+/// oriented with the same expression on the left).
+pub(crate) fn one_comparison_pair<'a>(
+    p: &'a Program,
+    x: &'a HExpr,
+    y: &'a HExpr,
+) -> Option<(&'a HExpr, &'a HExpr, BinOp, BinOp)> {
+    let (a1, op1, b1) = comparison(p, x, false, 0)?;
+    let (a2, op2, b2) = comparison(p, y, false, 0)?;
     let op2 = if same(p, a1, a2) && same(p, b1, b2) {
         op2
     } else if same(p, a1, b2) && same(p, b1, a2) {
@@ -145,8 +157,7 @@ fn one_shared_threshold<'a>(p: &'a Program, up: &'a HExpr, down: &'a HExpr) -> O
     } else {
         return None;
     };
-    // Which side is the quantity does not matter for the deadband.
-    no_deadband(op1, 0.0, op2, 0.0).then_some((a1, b1))
+    Some((a1, b1, op1, op2))
 }
 
 pub fn check(ctx: &LintCtx, out: &mut Vec<Diagnostic>) {

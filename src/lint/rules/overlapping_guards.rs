@@ -113,18 +113,8 @@ fn latches(ctx: &LintCtx, out: &mut Vec<Diagnostic>) {
             _ => None,
         };
         let both = both.or_else(|| {
-            let comparison = super::chattering_risk::comparison;
-            let (a1, op1, b1) = comparison(p, &l.set, false, 0)?;
-            let (a2, op2, b2) = comparison(p, &l.reset, false, 0)?;
+            let (_, _, op1, op2) = super::chattering_risk::one_comparison_pair(p, &l.set, &l.reset)?;
             let rising = |o: BinOp| matches!(o, BinOp::Gt | BinOp::Ge);
-            let same = crate::lint::interval::same;
-            let op2 = if same(p, a1, a2) && same(p, b1, b2) {
-                op2
-            } else if same(p, a1, b2) && same(p, b1, a2) {
-                crate::lint::interval::flip(op2)
-            } else {
-                return None;
-            };
             (rising(op1) == rising(op2)).then(|| format!(" (wherever `{}`)", ctx.text(l.set.span)))
         });
         let Some(point) = both else { continue };
