@@ -43,6 +43,8 @@ pub(super) struct Findings {
     /// The `strategy` effect, when the strategy marks values `fit`.
     pub strategy: Option<super::strategy::StrategyEffect>,
     pub where_after: Vec<Share>,
+    /// Runs left out because the model did not follow them.
+    pub excluded: Vec<super::exclude::Excluded>,
 }
 
 /// The report of a diagnosis.
@@ -63,6 +65,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         where_after,
         decisions,
         strategy,
+        excluded,
         ..
     } = f;
     let kept_uncalibrated = base.kept_uncalibrated;
@@ -235,6 +238,8 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         },
         forecast_relations,
         noise_rel: noise,
+        gap_cut_floor: super::gap_cut_floor(cfg, noise, inp.target.len()),
+        excluded_runs: excluded,
         verdict,
         traces,
     }

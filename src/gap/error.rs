@@ -12,6 +12,12 @@ pub enum GapError {
     #[error("no --target runs")]
     #[diagnostic(code(emsc::gap::no_target), help("name the measured runs to diagnose with --target"))]
     NoTarget,
+    #[error("no {set} run can be compared: the model followed none of them: {runs}")]
+    #[diagnostic(
+        code(emsc::gap::nothing_followed),
+        help("check the speed channel's unit and the vehicle's power and mass: a replay that falls behind its log compares different drives")
+    )]
+    NothingFollowed { set: &'static str, runs: String },
     #[error("run `{run}` has no channel to compare (battery power, fuel or CO2 measured and simulated)")]
     #[diagnostic(
         code(emsc::gap::no_channel),

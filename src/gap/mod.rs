@@ -18,6 +18,7 @@ pub mod decisions;
 pub mod effects;
 mod energy;
 pub mod error;
+pub mod exclude;
 pub mod fit;
 pub mod follow;
 pub mod forecast;
@@ -205,6 +206,15 @@ fn dead_run(r: &Run) -> Result<(), GapError> {
     Ok(())
 }
 
+/// The smallest cut of the target's mean |energy error| worth naming an
+/// effect for: the configured one, raised to twice the standard error of a
+/// mean over the target runs when the base runs' scatter is known. A cut the
+/// model's run-to-run scatter explains is not a finding.
+pub(super) fn gap_cut_floor(cfg: &Config, base_spread: Option<f64>, target_runs: usize) -> f64 {
+    let noise = base_spread.map(|s| 2.0 * s / (target_runs.max(1) as f64).sqrt());
+    cfg.select.min_gap_cut.max(noise.unwrap_or(0.0))
+}
+
 /// Run the whole diagnosis: base calibration, replay, where, why (selection
 /// and refinement), how much (closed-loop re-runs), report.
 pub fn diagnose(inp: &Input<'_>, cfg: &Config) -> Result<Report, GapError> {
@@ -219,6 +229,9 @@ pub fn diagnose_with(
     strategy: Option<&crate::setup::Setup>,
 ) -> Result<Report, GapError> {
     check_input(inp, cfg)?;
+    // 0. Runs the model cannot follow are left out (and listed).
+    let (followed, excluded) = exclude::unfollowed(inp, cfg)?;
+    let inp = &followed;
     let cat = effects::catalogue();
     // 1. Base calibration on the nominal runs.
     let base = base_fit::calibrate(inp, cfg, &cat)?;
@@ -247,7 +260,11 @@ pub fn diagnose_with(
     };
     // 4. Why: greedy selection on the target runs, refined with closed-loop re-runs.
     let allowed: Vec<bool> = cat.iter().map(|e| cfg.effects.contains(&e.id())).collect();
-    let mut sel = select(&mut st_t, &sig_t, &cat, &allowed, &cfg.select);
+    let sel_opts = SelectOptions {
+        min_gap_cut: gap_cut_floor(cfg, base.after.spread(), inp.target.len()),
+        ..cfg.select.clone()
+    };
+    let mut sel = select(&mut st_t, &sig_t, &cat, &allowed, &sel_opts);
     let fit = Fitting {
         inp,
         cat: &cat,
@@ -319,6 +336,7 @@ pub fn diagnose_with(
         where_after,
         decisions,
         strategy,
+        excluded,
     };
     Ok(assemble::report(inp, cfg, &cat, found))
 }

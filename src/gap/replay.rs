@@ -7,7 +7,7 @@ use super::import::Run;
 use crate::cycle::Cycle;
 use crate::hcu::Controller;
 use crate::sim::trace::col;
-use crate::sim::{simulate, Effects, Plant, PlantOptions, SimOptions};
+use crate::sim::{simulate, Effects, InitialState, Plant, PlantOptions, SimOptions};
 use crate::vehicle::VehicleSpec;
 use std::collections::BTreeMap;
 
@@ -239,7 +239,19 @@ pub fn replay(
             split = true;
         }
     }
-    let r = simulate(&plant, &sampled, ctrl.as_mut(), &SimOptions::default());
+    // The run's first sample is where the replay starts (a log or window
+    // may begin on the move, engine running).
+    let sim_opts = SimOptions {
+        initial: InitialState {
+            v_mps: sampled.v_mps.first().copied().unwrap_or(0.0).max(0.0),
+            engine_on: run
+                .get(Channel::EngineSpeed)
+                .and_then(|w| w.first())
+                .is_some_and(|w| *w > super::split::RUNNING_RADPS),
+        },
+        ..SimOptions::default()
+    };
+    let r = simulate(&plant, &sampled, ctrl.as_mut(), &sim_opts);
     let tr = &r.trace;
     let n = tr.n;
     let c = |i: usize| tr.column(i).to_vec();

@@ -202,10 +202,16 @@ pub struct Report {
     pub linear_holdout_gap_after: f64,
     /// How the forecast predicts each per-run parameter for an unseen run.
     pub forecast_relations: Vec<super::forecast::Relation>,
-    /// Spread (sd) of the base runs' relative energy errors after the base fit.
     /// Spread (standard deviation) of the base runs' relative errors after
     /// the base fit; `None` with fewer than two base runs (not estimated).
     pub noise_rel: Option<f64>,
+    /// The smallest cut of the target's held-out mean |energy error| that
+    /// counts as real: the configured cut, or twice the base-run spread over
+    /// √(target runs) when that is larger (the scatter of a mean over that
+    /// many runs).
+    pub gap_cut_floor: f64,
+    /// Runs left out of fitting and scoring: the model did not follow them.
+    pub excluded_runs: Vec<super::exclude::Excluded>,
     pub verdict: String,
     #[serde(skip)]
     pub traces: Vec<TracePlot>,
@@ -301,12 +307,18 @@ impl Report {
         if !lost.is_empty() {
             let _ = writeln!(
                 s,
-                "\nruns the model did not follow (> {} km/h or > {} % distance; their figures are not comparable):",
+                "\nruns the calibrated model did not follow (> {} km/h or > {} % distance; their figures are not comparable):",
                 super::follow::MAX_SPEED_ERROR_KMH,
                 super::follow::MAX_DISTANCE_ERROR_PCT
             );
             for l in lost {
                 let _ = writeln!(s, "{l}");
+            }
+        }
+        if !self.excluded_runs.is_empty() {
+            let _ = writeln!(s, "\nruns left out of fitting and scoring:");
+            for e in &self.excluded_runs {
+                let _ = writeln!(s, "  {}", e.why());
             }
         }
         let warned: Vec<&String> = self.import.iter().flat_map(|i| &i.warnings).collect();
@@ -437,7 +449,9 @@ impl Report {
         }
         let _ = writeln!(
             s,
-            "\neffects (held-out: gain = share of residual removed, gap = mean |energy error| before → after;\n         t = consistency of the gain over runs, n/a with fewer than 3 runs: not tested):"
+            "\neffects (held-out: gain = share of residual removed, gap = mean |energy error| before → after;\n         t = consistency of the gain over runs, n/a with fewer than 3 runs: not tested;\n         a cut of the gap counts from {:.1} %{}):",
+            self.gap_cut_floor * 100.0,
+            if self.noise_rel.is_some() { ", the base runs' scatter over the target runs" } else { "" }
         );
         if let Some(st) = &self.strategy {
             let _ = writeln!(

@@ -225,14 +225,17 @@ pub fn select(
             let j = ev.effect;
             sel.last[j] = Some(ev.clone());
             // Meaningful: a penalised held-out gain above the margin, consistent
-            // over runs, and either a real cut of the held-out energy gap or a
-            // large residual reduction that does not widen that gap (beyond a
-            // tenth of the cut that counts: a delay leaves the energy alone, to
-            // rounding).
+            // over runs, and either a real cut of the held-out energy gap or,
+            // for an effect that moves no energy (a delay), a large residual
+            // reduction that does not widen that gap (beyond a tenth of the
+            // cut that counts: rounding). An energy effect that reshapes the
+            // residual without cutting the gap is a model detail, not the gap.
             let cut = ev.gap_before - ev.gap_after;
+            let neutral = effects[j].energy_neutral();
             let ok = ev.score > opts.margin
                 && ev.t.is_none_or(|t| t >= opts.t_min)
-                && (cut >= opts.min_gap_cut || (ev.gain >= opts.large_gain && cut >= -0.1 * opts.min_gap_cut));
+                && (cut >= opts.min_gap_cut
+                    || (neutral && ev.gain >= opts.large_gain && cut >= -0.1 * opts.min_gap_cut));
             if ok && best.as_ref().is_none_or(|b| ev.rank_score > b.rank_score) {
                 best = Some(ev);
             }

@@ -83,11 +83,15 @@ impl Controller for MeasuredSplit {
         let moving = i.v_mps > 1.0 && i.ratio_total > 0.5;
         o.p0_torque_req_nm = 0.0;
         if !moving || !i.engine_on {
-            // Starting, or running at standstill: decoupled, idling.
+            // Starting, or running at standstill: decoupled, idling; the P2
+            // drives meanwhile, and launches the car (a log may show the
+            // engine idling while the car drives off).
             o.clutch_closed_req = false;
             o.engine_torque_req_nm = 0.0;
             o.p2_torque_req_nm = if moving {
                 i.wheel_torque_req_nm / i.ratio_total
+            } else if i.ratio_total > 0.5 {
+                (i.wheel_torque_req_nm / i.ratio_total).max(0.0)
             } else {
                 0.0
             };

@@ -364,7 +364,7 @@ pub fn import_text(name: &str, file: &str, text: &str, map: &ColumnMap, dt_s: f6
         return Err(ImportError::Step(dt_s));
     }
     let table = read_table(name, file, text, map)?;
-    let native = to_native(file, &table.entries, table.raw)?;
+    let (native, filled) = to_native(file, &table.entries, table.raw)?;
     let (t, totals, raw_spread) = (table.t, table.totals, table.raw_spread);
     // Resample to the model grid.
     let t0 = t[0];
@@ -454,6 +454,15 @@ pub fn import_text(name: &str, file: &str, text: &str, map: &ColumnMap, dt_s: f6
         run.blocks = starts;
     }
     run.warnings = plausibility(&run);
+    for f in filled {
+        run.warnings.push(format!(
+            "run `{name}`: `{}` has {} cell{} without a number (empty or `nan`; the first at {:.1} s), filled by linear interpolation",
+            f.channel.name(),
+            f.cells,
+            if f.cells == 1 { "" } else { "s" },
+            t.get(f.first_row).map(|x| x - t0).unwrap_or(f64::NAN)
+        ));
+    }
     Ok(run)
 }
 
@@ -605,12 +614,11 @@ fn unit_def(channel: Channel, unit: &str, file: &str) -> Result<UnitDef, ImportE
     })
 }
 
-/// Convert the raw columns to SI, summing entries of one channel, and fill gaps.
-fn to_native(
-    file: &str,
-    entries: &[&ChannelColumn],
-    raw: Vec<Vec<f64>>,
-) -> Result<BTreeMap<Channel, Vec<f64>>, ImportError> {
+/// Convert the raw columns to SI, summing entries of one channel, and fill
+/// empty cells by linear interpolation (reported: they are not measured).
+type Native = (BTreeMap<Channel, Vec<f64>>, Vec<Filled>);
+
+fn to_native(file: &str, entries: &[&ChannelColumn], raw: Vec<Vec<f64>>) -> Result<Native, ImportError> {
     let file_s = || file.to_string();
     // Convert, sum entries of one channel.
     let mut native: BTreeMap<Channel, Vec<f64>> = BTreeMap::new();
@@ -636,24 +644,39 @@ fn to_native(
             })
             .collect();
         match native.get_mut(&c.channel) {
-            Some(acc) => acc
-                .iter_mut()
-                .zip(conv)
-                .for_each(|(a, b)| *a += if b.is_nan() { 0.0 } else { b }),
+            // A sum with an empty term is unknown there (filled below), not the other terms alone.
+            Some(acc) => acc.iter_mut().zip(conv).for_each(|(a, b)| *a += b),
             None => {
                 native.insert(c.channel, conv);
             }
         }
     }
+    let mut filled = Vec::new();
     for (c, v) in native.iter_mut() {
+        let empty: Vec<usize> = (0..v.len()).filter(|&i| !v[i].is_finite()).collect();
         if !fill_gaps(v) {
             return Err(ImportError::NoValidValue {
                 file: file_s(),
                 channel: c.name().to_string(),
             });
         }
+        if let Some(&first) = empty.first() {
+            filled.push(Filled {
+                channel: *c,
+                cells: empty.len(),
+                first_row: first,
+            });
+        }
     }
-    Ok(native)
+    Ok((native, filled))
+}
+
+/// Empty or NaN cells of one channel, filled by interpolation on import.
+struct Filled {
+    channel: Channel,
+    cells: usize,
+    /// Data row of the first one (0 = the first row after the header).
+    first_row: usize,
 }
 
 /// A rate series (g/s) from per-phase totals: each phase's total (g, or g/km

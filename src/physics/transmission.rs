@@ -216,6 +216,29 @@ impl Gearbox {
         }
     }
 
+    /// The gear a run starting at `v_mps` begins in: the lowest gear the
+    /// shift rule would not leave at once (light-load lines, i.e. pedal 0),
+    /// and never above the input speed limit. A log that starts on the move
+    /// would otherwise begin in first and spend its first seconds upshifting.
+    pub fn settled_gear(&self, v_mps: f64, wheel_radius_m: f64) -> u8 {
+        let n = self.n_gears();
+        if self.kind == GearboxKind::SingleSpeed || n <= 1 || v_mps < 0.5 || wheel_radius_m <= 0.0 {
+            return 1;
+        }
+        let w_in = |g: u8| v_mps / wheel_radius_m * self.ratio_total(g);
+        let mut g = 1;
+        if let Some(rule) = &self.rule {
+            let (up, down) = rule.lines(0.0, false);
+            while g < n && w_in(g) > up && w_in(g + 1) > down {
+                g += 1;
+            }
+        }
+        while g < n && w_in(g) > self.max_input_radps {
+            g += 1;
+        }
+        g
+    }
+
     /// Choose the gear for this step (and start a shift when it changes).
     /// `w_wheel` rad/s, `pedal` 0..1, `load_wheel_nm` the wheel torque the
     /// driver asks for, `prescribed` 0 = none.

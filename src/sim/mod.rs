@@ -28,7 +28,7 @@ use crate::hcu::{Controller, HcuInputs, HcuOutputs, Mode};
 use audit::{EnergyAudit, Flows};
 pub use effects::Effects;
 pub use plant::{Plant, PlantError, PlantFault, PlantOptions, RoadLoadSet};
-pub use step::State;
+pub use step::{InitialState, State};
 use step::{Prep, Tally};
 use summary::{ModeEnergy, PhaseSummary, Summary};
 use trace::{MachineColumns, Trace};
@@ -45,6 +45,8 @@ pub struct SimOptions {
     /// not grow with its length: the summary is built from running tallies,
     /// bit-identical either way.
     pub record_trace: bool,
+    /// Speed and engine state at the first step (standing, engine off, by default).
+    pub initial: InitialState,
 }
 
 impl Default for SimOptions {
@@ -52,6 +54,7 @@ impl Default for SimOptions {
         SimOptions {
             user_mode: 0.0,
             record_trace: true,
+            initial: InitialState::default(),
         }
     }
 }
@@ -115,7 +118,7 @@ impl<'a> Simulation<'a> {
             cycle,
             opts: opts.clone(),
             prep: Prep::new(plant),
-            state: State::initial(plant),
+            state: State::initial(plant, &opts.initial),
             trace,
             flows: Flows::default(),
             tally: Tally::new(cycle.phases.len().max(1)),
@@ -130,7 +133,7 @@ impl<'a> Simulation<'a> {
     /// next [`Simulation::run`] repeats the run (reset the controller too).
     /// Does not allocate.
     pub fn reset(&mut self) {
-        self.state = State::initial(self.plant);
+        self.state = State::initial(self.plant, &self.opts.initial);
         self.flows = Flows::default();
         self.tally.clear();
         self.inputs = HcuInputs::default();
@@ -199,7 +202,8 @@ impl<'a> Simulation<'a> {
             ),
             None => (0.0, 0.0, 0.0),
         };
-        let d_kin = 0.5 * p.body.m_eq_kg * st.v * st.v;
+        let v0 = self.opts.initial.v_mps;
+        let d_kin = 0.5 * p.body.m_eq_kg * (st.v * st.v - v0 * v0);
         let audit = EnergyAudit::from_flows(&self.flows, d_chem, -st.deficit12_j, d_kin);
         let dur = self.steps as f64 * c.dt_s;
         let mut time_share = std::collections::BTreeMap::new();
@@ -299,6 +303,47 @@ mod tests {
         (0..trace::col::N)
             .flat_map(|c| t.column(c).iter().map(|x| x.to_bits()))
             .collect()
+    }
+
+    /// A log that starts at 100 km/h with the engine running: the run starts
+    /// there (no launch from standstill, no engine start, a settled gear), and
+    /// the energy audit counts only the kinetic energy it changes.
+    #[test]
+    fn a_run_can_start_on_the_move_with_the_engine_running() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/vehicles/v3_p2_phev.ron");
+        let spec = crate::vehicle::parse("v3_p2_phev", &std::fs::read_to_string(path).unwrap()).unwrap();
+        let plant = Plant::from_spec(&spec, &PlantOptions::default()).unwrap();
+        // 100 km/h for 30 s, then down to 50 km/h over 20 s.
+        let t: Vec<f64> = (0..=50).map(f64::from).collect();
+        let v: Vec<f64> = t.iter().map(|t| (100.0 - 2.5 * (t - 30.0).max(0.0)) / 3.6).collect();
+        let cyc = crate::cycle::Cycle::from_speed_trace("cruise", t, v)
+            .resample(0.1)
+            .unwrap();
+        let opts = SimOptions {
+            initial: InitialState {
+                v_mps: 100.0 / 3.6,
+                engine_on: true,
+            },
+            ..SimOptions::default()
+        };
+        let r = simulate(&plant, &cyc, &mut Fixed, &opts);
+        let speed = r.trace.column(trace::col::SPEED_KMH);
+        assert!((speed[0] - 100.0).abs() < 0.5, "first step at {} km/h", speed[0]);
+        assert!(r.summary.max_speed_error_kmh < 1.0, "{}", r.summary.max_speed_error_kmh);
+        assert_eq!(r.summary.engine_starts, 0);
+        assert!(
+            r.trace.column(trace::col::GEAR)[0] >= 4.0,
+            "gear {}",
+            r.trace.column(trace::col::GEAR)[0]
+        );
+        let a = &r.summary.energy_audit;
+        let half_mv2 = |v_kmh: f64| 0.5 * plant.body.m_eq_kg * (v_kmh / 3.6).powi(2) / 1000.0;
+        let expected = half_mv2(50.0) - half_mv2(100.0);
+        assert!((a.kinetic_change_kj - expected).abs() < 0.02 * expected.abs(), "{a:?}");
+        assert!(a.residual_rel < 0.005, "{a:?}");
+        // Standing start, the same cycle: a launch the driver cannot make.
+        let from_rest = simulate(&plant, &cyc, &mut Fixed, &SimOptions::default());
+        assert!(from_rest.summary.max_speed_error_kmh > 50.0);
     }
 
     #[test]

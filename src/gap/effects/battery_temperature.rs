@@ -10,6 +10,9 @@ impl Effect for BatteryTemperature {
     fn id(&self) -> EffectId {
         EffectId::BatteryTemperature
     }
+    fn energy_neutral(&self) -> bool {
+        true
+    }
     fn scope(&self) -> Scope {
         Scope::Global
     }

@@ -182,6 +182,14 @@ pub trait Effect: Sync {
     fn base_only(&self) -> bool {
         false
     }
+    /// Whether the effect moves little or none of the logged energy by
+    /// construction — a delay of the logged signals, an offset of the SOC
+    /// reading, the pack's resistance (which shows in its voltage and
+    /// current, not in its terminal power): it can only earn its place by
+    /// the residual it removes. Every other effect must also cut the energy gap.
+    fn energy_neutral(&self) -> bool {
+        false
+    }
     /// Whether the battery-power change of the signature is a real change of
     /// the pack current, which moves the voltage too (R·ΔI; derived for the
     /// fit when the signature gives no voltage column). Not so for a delay

@@ -28,6 +28,9 @@ impl Effect for SignalDelay {
     fn id(&self) -> EffectId {
         EffectId::SignalDelay
     }
+    fn energy_neutral(&self) -> bool {
+        true
+    }
     fn moves_voltage(&self) -> bool {
         false
     }

@@ -10,6 +10,9 @@ impl Effect for SocBias {
     fn id(&self) -> EffectId {
         EffectId::SocBias
     }
+    fn energy_neutral(&self) -> bool {
+        true
+    }
     fn scope(&self) -> Scope {
         Scope::PerRun
     }

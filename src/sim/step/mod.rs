@@ -28,7 +28,7 @@ mod state;
 mod tally;
 
 pub(crate) use prep::Prep;
-pub use state::State;
+pub use state::{InitialState, State};
 pub use tally::Tally;
 
 use super::audit::Flows;

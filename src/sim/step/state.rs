@@ -7,6 +7,17 @@ use crate::physics::thermal::ThermalState;
 use crate::physics::transmission::GearboxState;
 use crate::sim::plant::Plant;
 
+/// Where a run starts: a bundled cycle starts standing with the engine off;
+/// a measured log may start on the move with its engine running.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct InitialState {
+    /// Vehicle speed at the first step, m/s (finite, ≥ 0: the caller's input
+    /// checks bound it).
+    pub v_mps: f64,
+    /// The engine runs at the first step (ignored without an engine).
+    pub engine_on: bool,
+}
+
 /// Plant state between steps.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct State {
@@ -33,17 +44,27 @@ pub struct State {
 }
 
 impl State {
-    pub fn initial(p: &Plant) -> State {
+    /// The state at the first step: standing with the engine off, or as
+    /// `init` says (a log that starts on the move, engine running).
+    pub fn initial(p: &Plant, init: &InitialState) -> State {
+        let v = init.v_mps;
+        let gear = p.gearbox.settled_gear(v, p.body.wheel_radius_m);
+        let w_g = v / p.body.wheel_radius_m * p.gearbox.ratio_total(gear);
+        let eng_on = init.engine_on && p.engine.is_some();
+        let idle = p.engine.as_ref().map(|e| e.engine.idle_radps).unwrap_or(0.0);
         State {
-            v: 0.0,
+            v,
             a: 0.0,
             s: 0.0,
-            gb: GearboxState::default(),
+            gb: GearboxState {
+                gear,
+                ..GearboxState::default()
+            },
             drv: DriverState::default(),
-            eng_on: false,
+            eng_on,
             crank_left_s: 0.0,
-            eng_w: 0.0,
-            pump_w: 0.0,
+            eng_w: if eng_on { w_g.max(idle) } else { 0.0 },
+            pump_w: w_g,
             th: ThermalState::at(p.engine.as_ref().map(|e| e.initial_temp_c).unwrap_or(p.ambient_c)),
             p0: MotorState {
                 peak_budget_s: p.p0.as_ref().map(|m| m.motor.peak_time_s).unwrap_or(0.0),
