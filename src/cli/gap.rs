@@ -132,10 +132,18 @@ pub fn load_runs(paths: &[PathBuf], map: &columns::ColumnMap, dt: f64) -> miette
     for (f, (a, b)) in windows {
         runs.push(import::import(&f, map, dt)?.window(a, b)?);
     }
-    for w in runs.iter().flat_map(|r| &r.warnings) {
-        eprintln!("warning: {w}");
-    }
     Ok(runs)
+}
+
+/// The import warnings of every run, each once (the windows of one file
+/// share its warnings), on stderr.
+pub fn print_warnings<'a>(runs: impl Iterator<Item = &'a import::Run>) {
+    let mut seen = std::collections::BTreeSet::new();
+    for w in runs.flat_map(|r| &r.warnings) {
+        if seen.insert(w.as_str()) {
+            eprintln!("warning: {w}");
+        }
+    }
 }
 
 /// Read and parse a column map.
@@ -204,6 +212,7 @@ pub fn main(a: GapArgs) -> ExitCode {
             return ExitCode::from(1);
         }
     };
+    print_warnings(base.iter().chain(&target).chain(&holdout));
     let cfg = Config {
         effects,
         known_aux: a.known_input,

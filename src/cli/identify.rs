@@ -1,7 +1,7 @@
 //! `emsc identify`: fit a strategy's free calibration (`fit`) to measured
 //! runs by open-loop replay, write the identified strategy (docs/identify.md).
 
-use super::gap::{load_map, load_runs, Format};
+use super::gap::{load_map, load_runs, print_warnings, Format};
 use emsc::identify::{self, Agreement, Input, Report};
 use std::fmt::Write as _;
 use std::io::Write;
@@ -180,6 +180,7 @@ fn run(a: IdentifyArgs) -> miette::Result<()> {
     let dt = setup.compiled.chunk.dt_s;
     let fit = load_runs(&a.runs, &map, dt)?;
     let holdout = load_runs(&a.holdout, &map, dt)?;
+    print_warnings(fit.iter().chain(&holdout));
     if a.replay_only {
         let mut all = fit;
         all.extend(holdout);

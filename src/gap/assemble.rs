@@ -223,19 +223,8 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
             target: gap_t,
             holdout: gap_h,
         },
-        linear_holdout_gap_after: {
-            // Runs that measured no energy have no relative error.
-            let e: Vec<f64> = st_h
-                .iter()
-                .map(|s| s.rel_error_ho().abs())
-                .filter(|e| e.is_finite())
-                .collect();
-            if e.is_empty() {
-                0.0
-            } else {
-                e.iter().sum::<f64>() / e.len() as f64
-            }
-        },
+        // Runs that measured no energy have no relative error.
+        linear_holdout_gap_after: super::select::mean_abs(st_h.iter().filter_map(|s| s.rel_error_ho_less(0.0))),
         forecast_relations,
         noise_rel: noise,
         gap_cut_floor: super::gap_cut_floor(cfg, noise, inp.target.len()),

@@ -45,10 +45,12 @@ impl RunState {
         self.par.get(k).copied().unwrap_or(0) as usize
     }
     /// Signed relative energy error of the model now (held-out track):
-    /// (simulated − measured) / measured.
-    pub fn rel_error_ho(&self) -> f64 {
-        let e: f64 = self.e_ho[self.prim].iter().sum::<f64>() * self.dt;
-        -e / self.meas_energy
+    /// (simulated − measured) / measured; `None` when the run measured no
+    /// energy (as [`super::report::GapRun`]), with `d` J taken off the residual.
+    pub fn rel_error_ho_less(&self, d: f64) -> Option<f64> {
+        let e: f64 = self.e_ho[self.prim].iter().sum::<f64>() * self.dt - d;
+        let r = -e / self.meas_energy;
+        (self.meas_energy != 0.0 && r.is_finite()).then_some(r)
     }
 }
 

@@ -207,13 +207,17 @@ fn dead_run(r: &Run) -> Result<(), GapError> {
 }
 
 /// The smallest cut of the target's mean |energy error| worth naming an
-/// effect for: the configured one, raised to twice the standard error of a
-/// mean over the target runs when the base runs' scatter is known. A cut the
+/// effect for: the configured one, raised to `cut_noise_sigmas` (2) standard
+/// errors of a mean over the target runs when the base runs' scatter is known. A cut the
 /// model's run-to-run scatter explains is not a finding.
 pub(super) fn gap_cut_floor(cfg: &Config, base_spread: Option<f64>, target_runs: usize) -> f64 {
-    let noise = base_spread.map(|s| 2.0 * s / (target_runs.max(1) as f64).sqrt());
-    cfg.select.min_gap_cut.max(noise.unwrap_or(0.0))
+    let noise = base_spread.map(|s| cfg.select.cut_noise_sigmas * s / (target_runs.max(1) as f64).sqrt());
+    cfg.select.min_gap_cut.max(noise.unwrap_or(f64::NEG_INFINITY))
 }
+
+/// A closed-loop re-run that widens the target's held-out gap by more than
+/// this (0.05 pp: rounding) does not keep its last chosen effect.
+const WIDEN_TOLERANCE: f64 = 5e-4;
 
 /// Run the whole diagnosis: base calibration, replay, where, why (selection
 /// and refinement), how much (closed-loop re-runs), report.
@@ -287,8 +291,7 @@ pub fn diagnose_with(
         refine(&fit, &inp.target, &fx_t, &mut th_t, true)?;
         let after_t = replay_cross_fitted(&fit, &inp.target, &fx_t, &th_t)?;
         let gap_after = energy::gap_set(&inp.target, &after_t, inp.spec).energy_rel_error_mean_abs;
-        // Wider beyond rounding (a tenth of the cut the selection counts as real).
-        if sel.chosen.is_empty() || gap_after <= gap_before_t + 0.1 * cfg.select.min_gap_cut {
+        if sel.chosen.is_empty() || gap_after <= gap_before_t + WIDEN_TOLERANCE {
             th_t.store(&mut sel);
             break (fit, th_t, after_t);
         }

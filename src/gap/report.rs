@@ -321,9 +321,19 @@ impl Report {
                 let _ = writeln!(s, "  {}", e.why());
             }
         }
-        let warned: Vec<&String> = self.import.iter().flat_map(|i| &i.warnings).collect();
+        // Each once: the windows of one file share its warnings.
+        let mut seen = std::collections::BTreeSet::new();
+        let warned: Vec<&String> = self
+            .import
+            .iter()
+            .flat_map(|i| &i.warnings)
+            .filter(|w| seen.insert(w.as_str()))
+            .collect();
         if !warned.is_empty() {
-            let _ = writeln!(s, "\nimplausible values on import (check the column map's units):");
+            let _ = writeln!(
+                s,
+                "\nimport warnings (implausible values, cells without a number; check the column map's units):"
+            );
             for w in warned {
                 let _ = writeln!(s, "  {w}");
             }

@@ -20,6 +20,9 @@ pub struct SelectOptions {
     pub max_effects: usize,
     /// Cut of the held-out mean |energy error| that counts as real (fraction).
     pub min_gap_cut: f64,
+    /// The cut must also exceed this many standard errors of a mean over the
+    /// target runs, at the base runs' scatter (when it was estimated).
+    pub cut_noise_sigmas: f64,
     /// A held-out gain this large names an effect that leaves the energy gap alone.
     pub large_gain: f64,
 }
@@ -32,6 +35,7 @@ impl Default for SelectOptions {
             t_min: 2.0,
             max_effects: 4,
             min_gap_cut: 0.005,
+            cut_noise_sigmas: 2.0,
             large_gain: 0.10,
         }
     }
@@ -70,17 +74,25 @@ fn window_steps(e: &dyn Effect, dt: f64) -> usize {
     ((e.window_s() / dt).round() as usize).max(1)
 }
 
+/// Mean |relative energy error| of the runs that measured energy (held-out
+/// track), with `d[i]` taken off run i's residual.
 fn gap(states: &[RunState], d: Option<&[f64]>) -> f64 {
-    let n = states.len().max(1) as f64;
-    states
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let e: f64 = s.e_ho[s.prim].iter().sum::<f64>() * s.dt - d.map(|d| d[i]).unwrap_or(0.0);
-            (-e / s.meas_energy).abs()
-        })
-        .sum::<f64>()
-        / n
+    mean_abs(
+        states
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| s.rel_error_ho_less(d.map(|d| d[i]).unwrap_or(0.0))),
+    )
+}
+
+/// Mean of |x| (0 when empty).
+pub(super) fn mean_abs(x: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = x.fold((0.0, 0usize), |(s, n), e| (s + e.abs(), n + 1));
+    if n == 0 {
+        0.0
+    } else {
+        sum / n as f64
+    }
 }
 
 /// The parameter count the penalty charges: a global effect's parameters, or

@@ -127,6 +127,11 @@ fn negative_control_lab_split_names_nothing() {
     let r = diagnose(&input, &Config::default()).unwrap();
     assert_base_fit_physical(&r);
     println!("{}", r.to_text());
+    println!(
+        "lab split: base spread {:.2} %, cut floor {:.2} pp",
+        r.noise_rel.unwrap_or(f64::NAN) * 100.0,
+        r.gap_cut_floor * 100.0
+    );
     assert!(r.selected.is_empty(), "{:?}", r.selected);
     assert!(r.verdict.contains("within noise"), "{}", r.verdict);
 }
@@ -240,19 +245,28 @@ fn an_effect_that_widens_the_gap_in_closed_loop_is_not_kept() {
     let m = map("jlu_bev");
     let lab = runs("jlu_bev/lab_1hz", &m, |_| true);
     let (base, target): (Vec<_>, Vec<_>) = lab.into_iter().enumerate().partition(|(i, _)| i % 2 == 0);
-    let input = Input {
-        spec: &spec,
-        make: &make,
-        base: base.into_iter().map(|x| x.1).collect(),
-        target: target.into_iter().map(|x| x.1).collect(),
-        holdout: vec![],
-    };
+    let (base, target): (Vec<_>, Vec<_>) = (
+        base.into_iter().map(|x| x.1).collect(),
+        target.into_iter().map(|x| x.1).collect(),
+    );
     let mut cfg = Config::default();
     cfg.select.margin = f64::NEG_INFINITY;
     cfg.select.t_min = f64::NEG_INFINITY;
     cfg.select.min_gap_cut = -1.0;
+    cfg.select.cut_noise_sigmas = f64::NEG_INFINITY;
     cfg.select.large_gain = f64::NEG_INFINITY;
-    let r = diagnose(&input, &cfg).unwrap();
+    let diagnose_with = |effects: Vec<EffectId>| {
+        let input = Input {
+            spec: &spec,
+            make: &make,
+            base: base.clone(),
+            target: target.clone(),
+            holdout: vec![],
+        };
+        diagnose(&input, &Config { effects, ..cfg.clone() }).unwrap()
+    };
+    // Everything may be named: nothing kept widens the held-out gap.
+    let r = diagnose_with(Config::default().effects);
     println!("{}", r.to_text());
     let t = &r.gap.target;
     assert!(
@@ -262,6 +276,18 @@ fn an_effect_that_widens_the_gap_in_closed_loop_is_not_kept() {
         t.before.energy_rel_error_mean_abs,
         t.after.energy_rel_error_mean_abs
     );
-    assert!(!r.dropped.is_empty(), "nothing dropped: {:?}", r.selected);
-    assert!(r.dropped.iter().all(|d| d.contains("widens")), "{:?}", r.dropped);
+    // `mass` alone: its linearised fit narrows the gap, its closed-loop
+    // re-run widens it (2.8 % → 3.2 %): it is dropped, and says why.
+    let r = diagnose_with(vec![EffectId::Mass]);
+    assert!(r.selected.is_empty(), "{:?}", r.selected);
+    assert_eq!(r.dropped.len(), 1, "{:?}", r.dropped);
+    assert!(
+        r.dropped[0].starts_with("mass was not kept") && r.dropped[0].contains("widens"),
+        "{:?}",
+        r.dropped
+    );
+    assert_eq!(
+        r.gap.target.after.energy_rel_error_mean_abs,
+        r.gap.target.before.energy_rel_error_mean_abs
+    );
 }

@@ -19,6 +19,7 @@ mod gap_import;
 mod gap_jlu;
 mod gap_synthetic;
 mod gap_tum;
+mod gap_user_log;
 mod identify_cli;
 mod identify_real;
 mod identify_roundtrip;
