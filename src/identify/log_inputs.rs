@@ -343,14 +343,15 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
     let machine_power_w = p_batt.map(|p| {
         let mut still: Vec<f64> = (0..n).filter(|&k| v[k] < 0.1 && !engine_on[k]).map(|k| p[k]).collect();
         if still.is_empty() {
-            // A car whose engine idles at every stop: its standstill steps.
-            still = (0..n).filter(|&k| v[k] < 0.1).map(|k| p[k]).collect();
-            if !still.is_empty() {
-                assumed.push("no standstill with the engine off: the battery's baseline taken at standstill with the engine idling".into());
-            }
-        }
-        if still.is_empty() {
-            assumed.push("no standstill: battery power taken as the machines' power".into());
+            // A car whose engine never stops: at its stops the machine may
+            // charge, so the baseline is the model's own DC/DC draw.
+            baseline_w = plant
+                .dcdc
+                .map(|c| plant.net12.aux_load_w / c.efficiency.max(0.1))
+                .unwrap_or(0.0);
+            assumed.push(format!(
+                "no standstill with the engine off: the battery's baseline taken as the model's DC/DC draw ({baseline_w:.0} W)"
+            ));
         } else {
             still.sort_by(f64::total_cmp);
             baseline_w = still[still.len() / 2];

@@ -162,8 +162,8 @@ fn round_trip(stem: &str, marked: &str, truth: &str, fit: &[Spec], hold: &[Spec]
     let r = &found.report;
     for v in r.values.iter().filter(|v| v.role != Role::Unidentified) {
         eprintln!(
-            "{stem}: {:<28} {:>8.3} -> {:>8.3} {:?}",
-            v.name, v.prior, v.fitted, v.role
+            "{stem}: {:<28} {:>8.3} -> {:>8.3} {:?} (fits as well: {:?})",
+            v.name, v.prior, v.fitted, v.role, v.plausible
         );
     }
     let (hp, hi) = (
