@@ -74,12 +74,12 @@ fn expand(paths: &[PathBuf]) -> miette::Result<Vec<PathBuf>> {
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|f| {
                     let n = f.to_string_lossy();
-                    n.ends_with(".csv") || n.ends_with(".csv.gz")
+                    n.ends_with(".csv") || n.ends_with(".csv.gz") || emsc::measured::mdf4::is_mdf4(f)
                 })
                 .collect();
             if v.is_empty() {
                 return Err(miette::miette!(
-                    help = "a run folder holds the logs as *.csv or *.csv.gz",
+                    help = "a run folder holds the logs as *.csv, *.csv.gz or *.mf4",
                     "{}: the folder holds no run",
                     p.display()
                 ));

@@ -236,6 +236,7 @@ pub fn run_name(path: &Path) -> String {
         .unwrap_or_default();
     let f = f.strip_suffix(".gz").unwrap_or(&f);
     let f = f.strip_suffix(".csv").unwrap_or(f);
+    let f = f.strip_suffix(".mf4").or_else(|| f.strip_suffix(".mdf")).unwrap_or(f);
     f.to_string()
 }
 
@@ -246,6 +247,8 @@ pub fn run_name(path: &Path) -> String {
 pub enum ImportError {
     #[error("{file}: cannot read: {source}")]
     Read { file: String, source: std::io::Error },
+    #[error("{file}: MDF4: {reason}")]
+    Mdf4 { file: String, reason: String },
     #[error("{file}: not a valid gzip text file: {source}")]
     Gzip { file: String, source: std::io::Error },
     #[error("{file}: not UTF-8 text: {source}")]
@@ -352,9 +355,13 @@ pub fn read_text(path: &Path) -> Result<String, ImportError> {
     }
 }
 
-/// Import one file.
+/// Import one file: CSV (`.csv`, `.csv.gz`) or MDF4 (`.mf4`, [`super::mdf4`]).
 pub fn import(path: &Path, map: &ColumnMap, dt_s: f64) -> Result<Run, ImportError> {
-    let text = read_text(path)?;
+    let text = if super::mdf4::is_mdf4(path) {
+        super::mdf4::as_table(path, map)?
+    } else {
+        read_text(path)?
+    };
     import_text(&run_name(path), &path.display().to_string(), &text, map, dt_s)
 }
 

@@ -27,6 +27,7 @@ mod identify_truth;
 mod lang_smoke;
 mod layers;
 mod lint_soundness;
+mod mdf4;
 mod mutation;
 mod robustness;
 mod sim_battery;
