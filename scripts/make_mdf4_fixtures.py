@@ -9,6 +9,8 @@ reference MDF writer (pip install asammdf). Run from the repository root:
   10 Hz time base (the 1 Hz channels linearly interpolated, as emsc does).
 - basic_dz.mf4: basic.mf4 with compressed (DZ) data blocks, which emsc
   refuses with a clear error.
+- cycle.mf4: a drive cycle (10 Hz speed, 1 Hz grade) for `emsc run
+  --cycle`; cycle.csv is its twin on the 10 Hz time base.
 - hev_p0p2_gasoline_WLTP-H.mf4: the bundled CO2MPAS demo run
   (measured/co2mpas_hev/hev_p0p2_gasoline_WLTP-H.csv.gz) as an MDF4 file,
   one channel per column, uncompressed (the MDF4 crate emsc reads does not inflate DZ blocks): `emsc gap` must give the same report
@@ -83,6 +85,20 @@ def co2mpas():
     mdf.save(f"{OUT}/hev_p0p2_gasoline_WLTP-H.mf4", overwrite=True, compression=0)
 
 
+def cycle():
+    t10 = np.round(np.arange(0.0, 120.0 + 1e-9, 0.1), 10)
+    t1 = np.arange(0.0, 121.0, 1.0)
+    v = np.clip(60.0 * np.sin(np.pi * t10 / 120.0) ** 2 + 8.0 * np.sin(t10 / 9.0), 0.0, None)
+    g = 2.0 * np.sin(t1 / 20.0)
+    mdf = MDF(version="4.10")
+    mdf.append([Signal(v, t10, name="Speed", unit="km/h")], comment="10 Hz")
+    mdf.append([Signal(g, t1, name="grade_pct", unit="%")], comment="1 Hz")
+    mdf.save(f"{OUT}/cycle.mf4", overwrite=True, compression=0)
+    df = pd.DataFrame({"time_s": t10, "speed": v, "grade_pct": np.interp(t10, t1, g)})
+    df.to_csv(f"{OUT}/cycle.csv", index=False, float_format="%.17g")
+
+
 if __name__ == "__main__":
     basic()
+    cycle()
     co2mpas()

@@ -14,6 +14,7 @@ pub mod hcu;
 pub mod identify;
 pub mod lint;
 pub mod lower;
+pub mod mdf4;
 pub mod measured;
 pub mod physics;
 pub mod plot;

@@ -26,6 +26,24 @@ const ELEVATION_NAMES: &[&str] = &["elevation_m", "altitude_m", "elevation", "al
 const GEAR_NAMES: &[&str] = &["gear"];
 const PHASE_NAMES: &[&str] = &["phase"];
 
+/// The numeric columns an MDF4 cycle is searched for (the time is the
+/// speed channel's master), speed first: its group sets the time base.
+pub(super) const MDF4_NAMES: &[&str] = &[
+    "speed_kmh",
+    "speed",
+    "v_kmh",
+    "speed_mps",
+    "v_mps",
+    "grade_rad",
+    "grade_pct",
+    "grade_percent",
+    "elevation_m",
+    "altitude_m",
+    "elevation",
+    "altitude",
+    "gear",
+];
+
 /// Longest excerpt of a bad field quoted in an error.
 const MAX_QUOTE: usize = 40;
 
@@ -393,7 +411,7 @@ fn implausible(prev: Option<(f64, f64)>, t: f64, v: f64) -> Option<String> {
     let a = (v - v0) / dt;
     if a.abs() > MAX_ACCEL_MPS2 {
         return Some(format!(
-            "speed changes by {:.1} km/h in {dt} s ({a:.1} m/s²), more than ±{MAX_ACCEL_MPS2} m/s²",
+            "speed changes by {:.1} km/h in {dt:.3} s ({a:.1} m/s²), more than ±{MAX_ACCEL_MPS2} m/s²",
             (v - v0) * KMH_PER_MPS
         ));
     }

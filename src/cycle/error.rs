@@ -11,7 +11,7 @@ pub enum CycleError {
     #[error("unknown drive cycle `{name}`{}", did_you_mean(.suggestion))]
     #[diagnostic(
         code(emsc::cycle::unknown),
-        help("bundled cycles: {known}; or give a path to a CSV file")
+        help("bundled cycles: {known}; or give a path to a CSV or MDF4 (.mf4) file")
     )]
     UnknownCycle {
         /// The name as given.
@@ -26,7 +26,9 @@ pub enum CycleError {
     #[error("cannot read drive-cycle file `{path}`: {source}")]
     #[diagnostic(
         code(emsc::cycle::io),
-        help("a cycle is either a bundled name (see `emsc cycles`) or a path to a CSV file")
+        help(
+            "a cycle is either a bundled name (an unknown name lists them all) or a path to a CSV or MDF4 (.mf4) file"
+        )
     )]
     Io {
         /// The path as given.
@@ -35,6 +37,14 @@ pub enum CycleError {
         #[source]
         source: std::io::Error,
     },
+
+    /// An MDF4 cycle file could not be read.
+    #[error("{path}: MDF4: {reason}")]
+    #[diagnostic(
+        code(emsc::cycle::mdf4),
+        help("an MDF4 cycle names its speed channel as the CSV format names its column (`speed_kmh`, `speed`, `v_kmh`, `speed_mps`, `v_mps`; any case), time from its group's master")
+    )]
+    Mdf4 { path: String, reason: String },
 
     /// The text contains no header row.
     #[error("{file}: no header row found (the file is empty)")]

@@ -338,6 +338,20 @@ pub fn load(spec: &str) -> Result<Cycle, CycleError> {
             if !looks_like_path {
                 return Err(unknown);
             }
+            if crate::mdf4::is_mdf4(path) {
+                let req = crate::mdf4::Request {
+                    names: csv::MDF4_NAMES,
+                    ignore_case: true,
+                    time_header: "time_s",
+                    time_scale: 1.0,
+                    delimiter: ',',
+                };
+                let text = crate::mdf4::as_table(path, &req).map_err(|e| CycleError::Mdf4 {
+                    path: spec.to_string(),
+                    reason: e.0,
+                })?;
+                return parse_csv(spec, &text);
+            }
             let bytes = std::fs::read(path).map_err(|source| CycleError::Io {
                 path: spec.to_string(),
                 source,

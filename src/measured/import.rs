@@ -358,7 +358,7 @@ pub fn read_text(path: &Path) -> Result<String, ImportError> {
 /// Import one file: CSV (`.csv`, `.csv.gz`) or MDF4 (`.mf4`, [`super::mdf4`]).
 pub fn import(path: &Path, map: &ColumnMap, dt_s: f64) -> Result<Run, ImportError> {
     let text = if super::mdf4::is_mdf4(path) {
-        super::mdf4::as_table(path, map)?
+        super::mdf4::table(path, map)?
     } else {
         read_text(path)?
     };

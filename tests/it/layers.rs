@@ -26,7 +26,9 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ),
     // The simulator: physics → cycle, vehicle → sim.
     ("physics", &["units"]),
-    ("cycle", &["units"]),
+    // MDF4 files as CSV text (for measured runs and cycles).
+    ("mdf4", &[]),
+    ("cycle", &["mdf4", "units"]),
     ("vehicle", &["physics", "diag", "units", "hcu"]),
     ("sim", &["physics", "cycle", "vehicle", "units", "hcu"]),
     // Both sides meet here.
@@ -37,7 +39,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
         ],
     ),
     // Measured runs: column maps and the import of logs.
-    ("measured", &["cycle", "units"]),
+    ("measured", &["mdf4", "cycle", "units"]),
     // The reports' shared plot helpers, and the run report.
     ("plot", &[]),
     ("run_report", &["plot", "sim"]),

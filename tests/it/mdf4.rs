@@ -131,3 +131,32 @@ fn a_damaged_mdf4_file_is_an_error_not_a_panic() {
     assert!(errors > 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `emsc run --cycle` on an MDF4 cycle (10 Hz speed, 1 Hz grade): the same
+/// summary as on its CSV twin, every figure equal.
+#[test]
+fn run_on_an_mdf4_cycle_gives_the_csv_result() {
+    let run = |c: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_emsc"))
+            .arg("run")
+            .arg(root().join("vehicles/v1_p0_mhev.ron"))
+            .arg("--cycle")
+            .arg(fixture(c))
+            .args(["--format", "json"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let mut j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        // The cycle (and its one phase) is named after the file.
+        j.as_object_mut().unwrap().remove("cycle");
+        j["phases"][0].as_object_mut().unwrap().remove("name");
+        j
+    };
+    let (m, c) = (run("cycle.mf4"), run("cycle.csv"));
+    assert!(m["distance_km"].as_f64().unwrap() > 0.9, "{m}");
+    assert!(
+        m["energy_audit"]["grade_kj"].as_f64().unwrap().abs() > 1.0,
+        "the grade came through"
+    );
+    assert_eq!(m, c);
+}
