@@ -123,6 +123,12 @@ pub fn main(a: RunArgs) -> ExitCode {
     let mut vm = setup.controller();
     let ctrl: &mut dyn Controller = &mut vm;
     if a.procedure == Procedure::WltpOvc {
+        if a.trace.is_some() || a.report.is_some() {
+            return report(miette::miette!(
+                help = "run the procedure's cycles one by one (`--procedure single --soc0 …`) for their traces and reports",
+                "--trace and --report are written for a single run only, not for --procedure wltp-ovc"
+            ));
+        }
         if spec.battery.is_none() || spec.engine.is_none() {
             return report(miette::miette!(
                 help = "the OVC procedure needs an engine and a traction battery",
@@ -159,7 +165,12 @@ pub fn main(a: RunArgs) -> ExitCode {
             Err(e) => return report(miette::miette!("cannot write trace `{}`: {e}", path.display())),
         };
         let mut w = std::io::BufWriter::new(f);
-        if let Err(e) = r.trace.write_csv(&mut w).and_then(|_| w.flush()) {
+        let meta = trace_metadata(&a, &setup, &sampled, road_load);
+        if let Err(e) = w
+            .write_all(meta.as_bytes())
+            .and_then(|_| r.trace.write_csv(&mut w))
+            .and_then(|_| w.flush())
+        {
             return report(miette::miette!("cannot write trace `{}`: {e}", path.display()));
         }
     }
@@ -204,4 +215,45 @@ pub fn main(a: RunArgs) -> ExitCode {
         return ExitCode::from(1);
     }
     ExitCode::SUCCESS
+}
+
+/// The trace's first lines (`# key: value`, before the CSV header): what
+/// produced it, so a trace file read months later says how to reproduce it.
+fn trace_metadata(
+    a: &RunArgs,
+    setup: &emsc::setup::Setup,
+    sampled: &emsc::cycle::SampledCycle,
+    road_load: RoadLoadSet,
+) -> String {
+    let p = &setup.plant;
+    let soc0 = match &p.battery {
+        Some(b) => format!(
+            "{:.2} % (displayed; true {:.2} %)",
+            100.0 * b.displayed_soc(p.soc0),
+            100.0 * p.soc0
+        ),
+        None => "n/a (no traction battery)".into(),
+    };
+    format!(
+        "# emsc {} trace\n# vehicle: {} ({})\n# strategy: {} (FNV-1a 64 of its text: {:016x})\n# cycle: {} ({} steps)\n# dt_s: {}\n# soc0: {soc0}\n# road_load: {}\n",
+        env!("CARGO_PKG_VERSION"),
+        a.vehicle.display(),
+        setup.vehicle.spec.name,
+        setup.strategy.name,
+        fnv1a64(setup.strategy.text.as_bytes()),
+        sampled.name,
+        sampled.n,
+        sampled.dt_s,
+        match road_load {
+            RoadLoadSet::Nedc => "NEDC",
+            RoadLoadSet::Wltp => "WLTP",
+        },
+    )
+}
+
+/// FNV-1a, 64 bit: a fingerprint of the strategy text (not a security hash).
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3)
+    })
 }

@@ -86,3 +86,50 @@ fn outputs_md_names_every_trace_column() {
         "docs/outputs.md does not name the trace columns {missing:?}"
     );
 }
+
+/// The trace file written by `emsc run --trace` starts with the metadata
+/// docs/outputs.md describes (version, vehicle, strategy fingerprint, cycle,
+/// step, initial SOC, road load), then the documented CSV.
+#[test]
+fn a_trace_file_says_what_produced_it() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let path = std::env::temp_dir().join(format!("emsc-trace-meta-{}.csv", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_emsc"))
+        .arg("run")
+        .arg(root.join("vehicles/v3_p2_phev.ron"))
+        .args(["--cycle", "nedc", "--soc0", "40", "--trace"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let _ = std::fs::remove_file(&path);
+    let meta: Vec<&str> = text.lines().take_while(|l| l.starts_with('#')).collect();
+    let strategy = std::fs::read_to_string(root.join("strategies/v3_p2_phev.ems")).unwrap();
+    let fnv = strategy.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    let want = [
+        format!("# emsc {} trace", env!("CARGO_PKG_VERSION")),
+        "(v3_p2_phev)".to_string(),
+        format!("{fnv:016x}"),
+        "# cycle: nedc (11801 steps)".to_string(),
+        "# dt_s: 0.1".to_string(),
+        "# soc0: 40.00 % (displayed".to_string(),
+        "# road_load: NEDC".to_string(),
+    ];
+    for w in &want {
+        assert!(meta.iter().any(|l| l.contains(w.as_str())), "{w} not in {meta:?}");
+    }
+    let mut rows = text.lines().skip(meta.len());
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 45);
+    // One machine: its torque is `motor_torque_nm` (docs/outputs.md, "Machine columns").
+    assert!(
+        header
+            .iter()
+            .all(|h| emsc::sim::trace::NAMES.contains(h) || *h == "motor_torque_nm"),
+        "{header:?}"
+    );
+    assert_eq!(rows.count(), 11801);
+}
