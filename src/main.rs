@@ -19,18 +19,37 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Check `.ems` strategies: errors and lints.
+    #[command(
+        after_help = "Exit status: 0 clean, or warnings only; 1 warnings with --deny-warnings; 2 errors (or a file or vehicle that cannot be read; 2 also for a rejected command line)."
+    )]
     Check(cli::check::CheckArgs),
     /// Compile a strategy and print a stage (ast, ir, bc).
+    #[command(
+        after_help = "Exit status: 0 printed; 2 the strategy does not compile, a file cannot be read, or the command line was rejected."
+    )]
     Build(cli::build::BuildArgs),
     /// Print the documentation of a lint or error code (e.g. EMS105).
+    #[command(after_help = "Exit status: 0 printed; 2 unknown code or rejected command line.")]
     Explain(cli::explain::ExplainArgs),
     /// Simulate a vehicle over a drive cycle.
+    #[command(
+        after_help = "Exit status: 0 the run's figures are finite and its energy audit closes; 1 an error stopped the run, or its checks failed (a non-finite figure, or an audit residual over 0.5 % without --allow-audit-residual; the summary is still printed); 2 the command line was rejected. docs/outputs.md lists every output."
+    )]
     Run(cli::run::RunArgs),
     /// Diagnose the sim-to-real gap on measured runs.
+    #[command(
+        after_help = "Exit status: 0 diagnosed (the verdict may be \"within noise\"); 1 an error (a file, column map, run or vehicle that cannot be used); 2 the command line was rejected."
+    )]
     Gap(cli::gap::GapArgs),
     /// Identify a strategy's free calibration (`fit`) from measured runs.
+    #[command(
+        after_help = "Exit status: 0 identified (or replayed); 1 an error (nothing marked `fit`, a missing channel, a file that cannot be used); 2 the command line was rejected."
+    )]
     Identify(cli::identify::IdentifyArgs),
     /// Write a vehicle file's generated maps, or check a vehicle file.
+    #[command(
+        after_help = "Exit status: 0 done or clean; 1 `maps --check` found generated blocks out of date; 2 an error (the file does not parse or validate, or the command line was rejected)."
+    )]
     Vehicle(cli::vehicle::VehicleArgs),
 }
 

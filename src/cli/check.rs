@@ -1,4 +1,4 @@
-//! `emsc check FILE… [--vehicle V] [--format text|json] [--deny-warnings]`
+//! `emsc check FILE… [--vehicle V] | --all [DIR]  [--format text|json] [--deny-warnings]`
 //! Exit status: 0 clean (or warnings only), 1 warnings with `--deny-warnings`, 2 errors.
 
 use super::files;
@@ -10,11 +10,15 @@ use std::process::ExitCode;
 #[derive(clap::Args)]
 pub struct CheckArgs {
     /// Strategy files (`.ems`).
-    #[arg(required = true)]
+    #[arg(required_unless_present = "all", conflicts_with = "all")]
     files: Vec<PathBuf>,
     /// Vehicle file: binds calibration and checks actuators.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "all")]
     vehicle: Option<PathBuf>,
+    /// Check the strategy of every vehicle file in DIR against that vehicle
+    /// (the pairing each vehicle file's `strategy` names).
+    #[arg(long, value_name = "DIR", num_args = 0..=1, default_missing_value = "vehicles")]
+    all: Option<PathBuf>,
     /// Output format.
     #[arg(long, value_enum, default_value = "text")]
     format: Format,
@@ -35,21 +39,50 @@ enum Format {
     Json,
 }
 
+/// The (strategy, vehicle) pairs to check: the files against `--vehicle`,
+/// or with `--all DIR` each vehicle file's own strategy against it.
+fn pairs(a: &CheckArgs) -> Result<Vec<(PathBuf, Option<emsc::setup::Vehicle>)>, ExitCode> {
+    let load = |p: &std::path::Path| {
+        files::load(p).map_err(|e| {
+            eprintln!("{e:?}");
+            ExitCode::from(2)
+        })
+    };
+    let Some(dir) = &a.all else {
+        let veh = a.vehicle.as_deref().map(load).transpose()?;
+        return Ok(a.files.iter().map(|f| (f.clone(), veh.clone())).collect());
+    };
+    let mut vehicles: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| {
+            eprintln!("--all {}: {e}", dir.display());
+            ExitCode::from(2)
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .collect();
+    vehicles.sort();
+    if vehicles.is_empty() {
+        eprintln!("--all {}: no vehicle file (*.ron) there", dir.display());
+        return Err(ExitCode::from(2));
+    }
+    vehicles
+        .iter()
+        .map(|p| {
+            let v = load(p)?;
+            Ok((v.default_strategy_path(p), Some(v)))
+        })
+        .collect()
+}
+
 pub fn main(a: CheckArgs) -> ExitCode {
-    let veh = match &a.vehicle {
-        Some(p) => match files::load(p) {
-            Ok(v) => Some(v),
-            Err(e) => {
-                eprintln!("{e:?}");
-                return ExitCode::from(2);
-            }
-        },
-        None => None,
+    let pairs = match pairs(&a) {
+        Ok(p) => p,
+        Err(code) => return code,
     };
     let (mut errors, mut warnings) = (0usize, 0usize);
     let mut json = Vec::new();
     let width = if std::io::stderr().is_terminal() { 100 } else { 80 };
-    for path in &a.files {
+    for (path, veh) in &pairs {
         let src = match files::read_source(path) {
             Ok(s) => s,
             Err(e) => {
@@ -78,8 +111,19 @@ pub fn main(a: CheckArgs) -> ExitCode {
             println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
         }
         Format::Text => {
+            let against = if a.all.is_some() {
+                " (each against its vehicle)"
+            } else if a.vehicle.is_some() {
+                " (against the vehicle given)"
+            } else {
+                ""
+            };
+            let n = pairs.len();
+            let what = if n == 1 { "strategy" } else { "strategies" };
             if errors + warnings > 0 {
-                eprintln!("{} error(s), {} warning(s)", errors, warnings);
+                eprintln!("{n} {what}{against}: {errors} error(s), {warnings} warning(s)");
+            } else {
+                eprintln!("{n} {what} clean{against}");
             }
         }
     }

@@ -425,3 +425,27 @@ fn same_prio_overlaps_and_latch_overlaps_are_reported() {
     // A reset on another quantity winning over the set is intended.
     assert!(!codes(&latch("soc < 20 %", "v_veh > 90 km/h")).contains(&"EMS104"));
 }
+
+/// `emsc check --all` checks each bundled vehicle's strategy against that
+/// vehicle and says so in one line; the exit statuses are in `--help`.
+#[test]
+fn check_all_pairs_every_vehicle_with_its_strategy() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let n = std::fs::read_dir(root.join("vehicles"))
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "ron"))
+        .count();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_emsc"))
+        .args(["check", "--all"])
+        .arg(root.join("vehicles"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(stderr.trim(), format!("{n} strategies clean (each against its vehicle)"));
+    let help = std::process::Command::new(env!("CARGO_BIN_EXE_emsc"))
+        .args(["check", "--help"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&help.stdout).contains("Exit status: 0 clean"));
+}
