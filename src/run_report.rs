@@ -111,7 +111,6 @@ fn cumulative(rate: &[f64], dt_s: f64, scale: f64) -> Vec<f64> {
 /// The page for one run. `trace` must hold the run's steps.
 pub fn page(s: &Summary, trace: &Trace) -> String {
     let dt = s.dt_s;
-    let c = |k: usize| trace.column(k).to_vec();
     let mut out = String::new();
     let _ = write!(
         out,
@@ -134,8 +133,17 @@ pub fn page(s: &Summary, trace: &Trace) -> String {
         s.soc_end_pct,
         s.engine_starts
     );
-    out += "<h2>Speed: the cycle and the car</h2>";
-    svg(&mut out, |o| {
+    trace_charts(&mut out, trace, dt, Some(s), usize::MAX);
+    let _ = writeln!(out, "<h2>Summary</h2><pre>{}</pre></body></html>", esc(&s.to_text()));
+    out
+}
+
+/// The charts of a trace: speed, SOC, torque split, the modes (with a
+/// summary), cumulative fuel and battery energy.
+fn trace_charts(out: &mut String, trace: &Trace, dt: f64, summary: Option<&Summary>, rows: usize) {
+    let c = |k: usize| trace.column(k)[..rows.min(trace.n)].to_vec();
+    *out += "<h2>Speed: the cycle and the car</h2>";
+    svg(out, |o| {
         chart(
             &[
                 Line {
@@ -154,8 +162,8 @@ pub fn page(s: &Summary, trace: &Trace) -> String {
             o,
         )
     });
-    out += "<h2>State of charge</h2>";
-    svg(&mut out, |o| {
+    *out += "<h2>State of charge</h2>";
+    svg(out, |o| {
         chart(
             &[
                 Line {
@@ -174,7 +182,7 @@ pub fn page(s: &Summary, trace: &Trace) -> String {
             o,
         )
     });
-    out += "<h2>Torque split</h2>";
+    *out += "<h2>Torque split</h2>";
     let mut torques = vec![Line {
         label: "engine",
         colour: RED,
@@ -199,23 +207,25 @@ pub fn page(s: &Summary, trace: &Trace) -> String {
             values: c(if p2 { col::P2_TORQUE_NM } else { col::P0_TORQUE_NM }),
         }),
     }
-    svg(&mut out, |o| chart(&torques, dt, "shaft torque (N·m)", o));
-    out += "<h2>Modes</h2>";
-    svg(&mut out, |o| modes(s, o));
-    out += "<h2>Cumulative fuel and battery energy</h2>";
-    svg(&mut out, |o| {
+    svg(out, |o| chart(&torques, dt, "shaft torque (N·m)", o));
+    if let Some(s) = summary {
+        *out += "<h2>Modes</h2>";
+        svg(out, |o| modes(s, o));
+    }
+    *out += "<h2>Cumulative fuel and battery energy</h2>";
+    svg(out, |o| {
         chart(
             &[Line {
                 label: "fuel (g)",
                 colour: RED,
-                values: cumulative(trace.column(col::FUEL_RATE_GPS), dt, 1.0),
+                values: cumulative(&c(col::FUEL_RATE_GPS), dt, 1.0),
             }],
             dt,
             "fuel since the start (g)",
             o,
         )
     });
-    svg(&mut out, |o| {
+    svg(out, |o| {
         chart(
             &[Line {
                 label: "battery energy used (kWh, discharge +)",
@@ -227,6 +237,85 @@ pub fn page(s: &Summary, trace: &Trace) -> String {
             o,
         )
     });
-    let _ = writeln!(out, "<h2>Summary</h2><pre>{}</pre></body></html>", esc(&s.to_text()));
+}
+
+/// One value per cycle of the CD test as vertical bars (cycle 1, 2, …);
+/// the cycles after the break-off drawn grey.
+fn cycle_bars(values: &[f64], n_cd: usize, y_desc: &str, out: &mut String) -> Res {
+    let n = values.len().max(1);
+    let (y0, y1) = range(values.iter().copied().chain([0.0]));
+    let root = SVGBackend::with_string(out, (W, 240)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut c = ChartBuilder::on(&root)
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.5..n as f64 + 0.5, y0..y1)
+        .map_err(err)?;
+    c.configure_mesh()
+        .x_labels(n + 1)
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .x_desc("CD cycle")
+        .y_desc(y_desc)
+        .draw()
+        .map_err(err)?;
+    for (j, v) in values.iter().enumerate() {
+        let x = (j + 1) as f64;
+        let colour = if j < n_cd { BLUE } else { GREY };
+        c.draw_series(std::iter::once(Rectangle::new(
+            [(x - 0.3, 0.0), (x + 0.3, *v)],
+            colour.filled(),
+        )))
+        .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The page of a WLTP OVC procedure: the UF-weighted result, one bar per
+/// CD cycle (CO2, electric energy, end SOC, utility factor), the CD test's
+/// and the CS test's traces, and the report's text.
+pub fn ovc_page(o: &crate::sim::wltp::OvcRun) -> String {
+    let r = &o.report;
+    let mut out = String::new();
+    let _ = write!(
+        out,
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>emsc WLTP OVC: {v} on {cy}</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} pre{{background:#f4f4f4;padding:8px;white-space:pre-wrap}}</style></head><body>",
+        v = esc(&r.vehicle),
+        cy = esc(&r.cycle)
+    );
+    let _ = write!(
+        out,
+        "<h1>emsc WLTP OVC-HEV procedure — {} on {}</h1><p>UF-weighted CO2 <b>{:.1} g/km</b>, electric {:.1} Wh/km; {} CD cycles ({}), CD range {:.1} km, electric range {:.1} km; CS test {:.1} g/km.</p>",
+        esc(&r.vehicle),
+        esc(&r.cycle),
+        r.weighted_co2_g_per_km,
+        r.weighted_electric_wh_per_km,
+        r.n_cd_cycles,
+        if r.break_off_reached { "break-off reached" } else { "break-off not reached" },
+        r.cd_range_km,
+        r.electric_range_km,
+        r.cs_co2_g_per_km
+    );
+    let per = |f: fn(&crate::sim::wltp::OvcCycle) -> f64| r.cd_test.iter().map(f).collect::<Vec<f64>>();
+    let n_cd = r.n_cd_cycles;
+    out += "<h2>Charge-depleting test, per cycle (grey: after the break-off, not weighted)</h2>";
+    svg(&mut out, |s| {
+        cycle_bars(&per(|c| c.co2_g_per_km), n_cd, "CO2 (g/km)", s)
+    });
+    svg(&mut out, |s| {
+        cycle_bars(&per(|c| c.electric_wh_per_km), n_cd, "battery (Wh/km)", s)
+    });
+    svg(&mut out, |s| {
+        cycle_bars(&per(|c| c.soc_end_pct), n_cd, "SOC at the end (%)", s)
+    });
+    svg(&mut out, |s| {
+        cycle_bars(&per(|c| c.utility_factor), n_cd, "utility factor UF_j", s)
+    });
+    out += "<h1>The charge-depleting test (its cycles above)</h1>";
+    trace_charts(&mut out, &o.cd_trace, r.dt_s, None, o.cd_rows);
+    out += "<h1>The charge-sustaining test</h1>";
+    trace_charts(&mut out, &o.cs_trace, r.dt_s, None, usize::MAX);
+    let _ = writeln!(out, "<h2>Report</h2><pre>{}</pre></body></html>", esc(&r.to_text()));
     out
 }

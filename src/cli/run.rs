@@ -123,10 +123,10 @@ pub fn main(a: RunArgs) -> ExitCode {
     let mut vm = setup.controller();
     let ctrl: &mut dyn Controller = &mut vm;
     if a.procedure == Procedure::WltpOvc {
-        if a.trace.is_some() || a.report.is_some() {
+        if a.trace.is_some() {
             return report(miette::miette!(
-                help = "run the procedure's cycles one by one (`--procedure single --soc0 …`) for their traces and reports",
-                "--trace and --report are written for a single run only, not for --procedure wltp-ovc"
+                help = "`--report FILE.html` plots both tests of the procedure; for a CSV trace run a cycle alone (`--procedure single --soc0 …`)",
+                "--trace is written for a single run only, not for --procedure wltp-ovc"
             ));
         }
         if spec.battery.is_none() || spec.engine.is_none() {
@@ -141,10 +141,18 @@ pub fn main(a: RunArgs) -> ExitCode {
         } else {
             plant.clone()
         };
-        let rep = match emsc::sim::wltp::ovc_procedure(&plant, &cycle, ctrl, a.dt, None, usize::from(a.max_cycles)) {
-            Ok(r) => r,
-            Err(e) => return report(e),
-        };
+        let run =
+            match emsc::sim::wltp::ovc_procedure_traced(&plant, &cycle, ctrl, a.dt, None, usize::from(a.max_cycles)) {
+                Ok(r) => r,
+                Err(e) => return report(e),
+            };
+        if let Some(path) = &a.report {
+            match std::fs::write(path, emsc::run_report::ovc_page(&run)) {
+                Ok(()) => eprintln!("report written to {}", path.display()),
+                Err(e) => return report(miette::miette!("cannot write report `{}`: {e}", path.display())),
+            }
+        }
+        let rep = run.report;
         let out = match a.format {
             Format::Text => rep.to_text(),
             Format::Json => serde_json::to_string_pretty(&rep).unwrap_or_default() + "\n",

@@ -96,6 +96,30 @@ pub fn ovc_procedure(
     soc0_cs: Option<f64>,
     max_cycles: usize,
 ) -> Result<OvcReport, crate::cycle::CycleError> {
+    ovc_procedure_traced(plant, cycle, controller, dt_s, soc0_cs, max_cycles).map(|o| o.report)
+}
+
+/// The procedure's report with the traces of its two tests (for the HTML report).
+pub struct OvcRun {
+    pub report: OvcReport,
+    /// The charge-depleting test: the cycle repeated `max_cycles` times (the
+    /// report's cycles end at the break-off).
+    pub cd_trace: crate::sim::trace::Trace,
+    /// Rows of `cd_trace` up to the end of the report's last cycle.
+    pub cd_rows: usize,
+    /// The charge-sustaining test.
+    pub cs_trace: crate::sim::trace::Trace,
+}
+
+/// [`ovc_procedure`], keeping the traces.
+pub fn ovc_procedure_traced(
+    plant: &Plant,
+    cycle: &Cycle,
+    controller: &mut dyn Controller,
+    dt_s: f64,
+    soc0_cs: Option<f64>,
+    max_cycles: usize,
+) -> Result<OvcRun, crate::cycle::CycleError> {
     let n = max_cycles.max(2);
     let base_len = cycle.duration_s();
     // Checked before the repetitions are built: they are as long as the grid.
@@ -127,6 +151,7 @@ pub fn ovc_procedure(
     let mut uf_prev = 0.0;
     let mut d_cum = 0.0;
     let mut break_off = None;
+    let mut cd_rows = 0;
     for j in 0..n {
         let k0 = ((j as f64 * base_len) / dt_s).round() as usize;
         let k1 = (((j + 1) as f64 * base_len) / dt_s).round().min((steps - 1) as f64) as usize;
@@ -142,6 +167,7 @@ pub fn ovc_procedure(
         let e_kwh = e_used[k1] - e_used[k0];
         let reec = if wheel_kwh > 0.0 { e_kwh.abs() / wheel_kwh } else { 0.0 };
         d_cum += d_km;
+        cd_rows = k1 + 1;
         let uf = utility_factor(d_cum);
         cycles.push(OvcCycle {
             index: j + 1,
@@ -182,7 +208,7 @@ pub fn ovc_procedure(
         .iter()
         .map(|c| c.utility_factor * c.electric_wh_per_km)
         .sum::<f64>();
-    Ok(OvcReport {
+    let report = OvcReport {
         vehicle: plant.name.clone(),
         cycle: cycle.name.clone(),
         dt_s,
@@ -200,6 +226,12 @@ pub fn ovc_procedure(
         utility_factor_formula: format!(
             "UF(d) = 1 - exp(-sum_i c_i (d/{UF_DN_KM} km)^i), c = {UF_COEFFS:?} (EU 2017/1151 Annex XXI Sub-Annex 8 App. 5)"
         ),
+    };
+    Ok(OvcRun {
+        report,
+        cd_rows,
+        cd_trace: r.trace,
+        cs_trace: cs.trace,
     })
 }
 

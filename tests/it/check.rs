@@ -442,7 +442,10 @@ fn check_all_pairs_every_vehicle_with_its_strategy() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
-    assert_eq!(stderr.trim(), format!("{n} strategies clean (each against its vehicle)"));
+    assert_eq!(
+        stderr.trim(),
+        format!("{n} strategies clean (each against its vehicle)")
+    );
     let help = std::process::Command::new(env!("CARGO_BIN_EXE_emsc"))
         .args(["check", "--help"])
         .output()

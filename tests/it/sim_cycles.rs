@@ -72,3 +72,45 @@ fn the_run_report_draws_every_plot() {
         assert!(page.contains(h), "{h}");
     }
 }
+
+/// The WLTP OVC report: one bar per reported CD cycle in each of its four
+/// bar charts, the CD test's traces cut at its last reported cycle, the CS
+/// test's traces, and the report's text.
+#[test]
+fn the_ovc_report_draws_its_cycles_and_both_tests() {
+    let (v, src) = common::vehicles::vehicle_and_strategy("v3_p2_phev");
+    let opts = emsc::setup::SetupOptions {
+        dt_s: 0.5,
+        plant: Default::default(),
+        overrides: Default::default(),
+    };
+    let setup = emsc::setup::load(v, src, &opts).unwrap();
+    let plant = setup.plant.clone().with_initial_soc(1.0);
+    let cycle = emsc::cycle::bundled("wltc3b").unwrap();
+    let run = emsc::sim::wltp::ovc_procedure_traced(&plant, &cycle, &mut setup.controller(), 0.5, None, 12).unwrap();
+    let r = &run.report;
+    assert!(r.break_off_reached && r.cd_test.len() < 12, "{}", r.to_text());
+    // Cut at the end of the last reported cycle (1800 s each, 0.5 s steps).
+    assert_eq!(run.cd_rows, r.cd_test.len() * 3600 + 1);
+    let page = emsc::run_report::ovc_page(&run);
+    assert!(!page.contains("plot failed"));
+    assert_eq!(
+        page.matches("<svg").count(),
+        4 + 2 * 5,
+        "4 bar charts, 5 charts per test"
+    );
+    // Each bar chart has a bar per reported cycle (plotters draws a bar as a <rect>).
+    let bars = page.split("<h1>The charge-depleting test").next().unwrap();
+    let charts: Vec<&str> = bars.split("<svg").skip(1).collect();
+    assert_eq!(charts.len(), 4);
+    for c in &charts {
+        let filled = c.matches("<rect").count();
+        assert!(
+            filled >= r.cd_test.len(),
+            "{filled} rects for {} cycles",
+            r.cd_test.len()
+        );
+    }
+    assert!(page.contains(&format!("{:.1} g/km", r.weighted_co2_g_per_km)));
+    assert!(page.contains("The charge-sustaining test"));
+}
