@@ -273,3 +273,46 @@ fn figures_no_road_vehicle_has_are_refused_and_unusual_ones_warned() {
         assert!(emsc::vehicle::load::warnings(stem, &src, &spec).is_empty(), "{stem}");
     }
 }
+
+/// A vehicle file that quotes what emsc prints for it (`// … SOC start → end
+/// A → B %`, after the command it names) quotes it right: the comments
+/// agree with the tool.
+#[test]
+fn figures_quoted_in_vehicle_comments_are_what_emsc_prints() {
+    let mut checked = 0;
+    for stem in crate::common::ALL {
+        let text = std::fs::read_to_string(path(stem)).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        for (i, l) in lines.iter().enumerate() {
+            let Some(q) = l.split("SOC start → end").nth(1) else { continue };
+            // The command is quoted on the lines before: `emsc run … --cycle X`.
+            let cmd = lines[..i]
+                .iter()
+                .rev()
+                .take(3)
+                .find_map(|l| l.split("--cycle ").nth(1))
+                .unwrap_or_else(|| panic!("{stem}:{}: a quoted figure without its command", i + 1));
+            let cycle = cmd.split(|c: char| c == '`' || c.is_whitespace()).next().unwrap();
+            let nums: Vec<f64> = q
+                .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+                .filter_map(|t| t.trim_end_matches('.').parse().ok())
+                .collect();
+            let out = std::process::Command::new(env!("CARGO_BIN_EXE_emsc"))
+                .arg("run")
+                .arg(path(stem))
+                .args(["--cycle", cycle, "--format", "json"])
+                .output()
+                .unwrap();
+            let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+            let (a, b) = (j["soc_start_pct"].as_f64().unwrap(), j["soc_end_pct"].as_f64().unwrap());
+            assert!(
+                (nums[0] - a).abs() < 0.051 && (nums[1] - b).abs() < 0.051,
+                "{stem}:{}: the comment quotes {:?}, emsc prints {a:.1} → {b:.1} %",
+                i + 1,
+                &nums[..2]
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 1);
+}
