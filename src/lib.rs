@@ -19,6 +19,7 @@ pub mod measured;
 pub mod physics;
 pub mod plot;
 pub mod run_report;
+pub mod schema;
 pub mod sema;
 pub mod setup;
 pub mod sim;

@@ -10,7 +10,7 @@ use super::replay::Sim;
 use std::collections::BTreeMap;
 
 /// One bin of one dimension.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, schemars::JsonSchema)]
 pub struct DecisionShare {
     pub dimension: String,
     pub bin: String,
@@ -25,7 +25,7 @@ pub struct DecisionShare {
 }
 
 /// The whole decision comparison over the target runs.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, schemars::JsonSchema)]
 pub struct Decisions {
     /// Share of the time the engine runs: car, model.
     pub car_on_share: f64,

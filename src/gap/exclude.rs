@@ -12,7 +12,7 @@ use super::replay::RunEffects;
 use super::{known_fx, replay_all, Config, Input};
 
 /// A run left out because the model did not follow it.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, schemars::JsonSchema)]
 pub struct Excluded {
     pub run: String,
     /// `base`, `target` or `holdout`.

@@ -11,7 +11,7 @@ pub const MAX_SPEED_ERROR_KMH: f64 = 5.0;
 /// ... or whose distance is off by more than this, %.
 pub const MAX_DISTANCE_ERROR_PCT: f64 = 2.0;
 
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, schemars::JsonSchema)]
 pub struct Follow {
     pub max_speed_error_kmh: f64,
     /// (model − log) / log distance, %.

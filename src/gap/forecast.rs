@@ -20,7 +20,7 @@ const MIN_RUNS_FOR_SLOPE: usize = 4;
 const MIN_ABS_R: f64 = 0.3;
 
 /// What a per-run value is predicted from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Covariate {
     AmbientTemp,
@@ -59,7 +59,7 @@ impl Covariate {
 }
 
 /// How one per-run parameter is predicted: `value = mean + slope · (x − x_mean)`.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct Relation {
     pub effect: String,
     pub param: String,

@@ -5,7 +5,7 @@ use super::r#where::Share;
 use serde::Serialize;
 use std::fmt::Write;
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct GapRun {
     pub run: String,
     pub measured_kwh: f64,
@@ -27,7 +27,7 @@ impl GapRun {
     }
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct GapSet {
     /// Means over the runs with a relative error (the others in `excluded`).
     pub energy_rel_error_mean_abs: f64,
@@ -66,7 +66,7 @@ impl GapSet {
 
 /// One target run's largest residual shares, before the effects (where
 /// that run's own gap sits).
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct RunWhere {
     pub run: String,
     /// At most three bins of the run's primary channel, those whose share of
@@ -74,7 +74,7 @@ pub struct RunWhere {
     pub shares: Vec<super::r#where::Share>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct GapPair {
     pub before: GapSet,
     /// With the chosen effects. For holdout runs this is *cross-fitted*:
@@ -86,13 +86,13 @@ pub struct GapPair {
     pub forecast: Option<GapSet>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct Gap {
     pub target: GapPair,
     pub holdout: GapPair,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct BaseParam {
     pub effect: String,
     pub name: String,
@@ -108,7 +108,7 @@ pub struct BaseParam {
     pub undetermined: bool,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct BaseFit {
     pub params: Vec<BaseParam>,
     pub before: GapSet,
@@ -118,7 +118,7 @@ pub struct BaseFit {
     pub kept_uncalibrated: bool,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct PerRunValue {
     pub run: String,
     /// `target` or `holdout`.
@@ -126,7 +126,7 @@ pub struct PerRunValue {
     pub value: f64,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct EffectReport {
     pub name: String,
     pub scope: Scope,
@@ -146,14 +146,14 @@ pub struct EffectReport {
     pub per_run: Vec<PerRunValue>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct RunSets {
     pub base: Vec<String>,
     pub target: Vec<String>,
     pub holdout: Vec<String>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct ImportInfo {
     pub run: String,
     pub offset_s: f64,
@@ -165,7 +165,7 @@ pub struct ImportInfo {
     pub warnings: Vec<String>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct TracePlot {
     pub run: String,
     pub channel: String,
@@ -175,7 +175,7 @@ pub struct TracePlot {
     pub after: Vec<f64>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct Report {
     pub vehicle: String,
     pub primary_channel: String,

@@ -20,7 +20,7 @@ use rayon::prelude::*;
 const IDENTIFY_DT_S: f64 = 0.5;
 
 /// A value the effect moved.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, schemars::JsonSchema)]
 pub struct ValueMove {
     pub name: String,
     pub unit: String,
@@ -31,7 +31,7 @@ pub struct ValueMove {
 }
 
 /// The effect's evaluation.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, schemars::JsonSchema)]
 pub struct StrategyEffect {
     /// Share of the held-out block energy residual removed.
     pub gain: f64,

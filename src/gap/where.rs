@@ -8,7 +8,7 @@ use super::replay::Sim;
 use crate::hcu::Mode;
 use std::collections::BTreeMap;
 
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, schemars::JsonSchema)]
 pub struct Share {
     pub channel: String,
     pub dimension: String,

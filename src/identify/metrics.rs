@@ -23,7 +23,7 @@ pub const POWER_EDGES_KW: [f64; 5] = [0.0, 5.0, 10.0, 20.0, 40.0];
 
 /// Observable operating classes (the log has no mode channel: both sides
 /// are classified the same way, from engine on/off and the machines' power).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Class {
     Standstill,
@@ -65,7 +65,7 @@ impl Class {
 }
 
 /// Timing error of starts (or stops): replica minus log, s.
-#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, PartialEq, schemars::JsonSchema)]
 pub struct Timing {
     /// Transitions in the log.
     pub logged: usize,
@@ -76,11 +76,17 @@ pub struct Timing {
 }
 
 /// Agreement in one speed × wheel power cell.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, PartialEq, schemars::JsonSchema)]
 pub struct Cell {
+    /// The cell's edges; the outer cells are open (−∞ / +∞), which JSON
+    /// writes as `null`.
+    #[schemars(with = "Option<f64>")]
     pub v_lo_kmh: f64,
+    #[schemars(with = "Option<f64>")]
     pub v_hi_kmh: f64,
+    #[schemars(with = "Option<f64>")]
     pub p_lo_kw: f64,
+    #[schemars(with = "Option<f64>")]
     pub p_hi_kw: f64,
     pub samples: usize,
     /// Share of those where the replica's engine state is the log's.
@@ -90,7 +96,7 @@ pub struct Cell {
 }
 
 /// Every figure of one comparison (one run, or several pooled).
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, PartialEq, schemars::JsonSchema)]
 pub struct Agreement {
     /// Samples compared (outside ±1 s of a logged start or stop).
     pub samples: usize,

@@ -30,7 +30,7 @@ use search::{Problem, Role};
 use serde::Serialize;
 
 /// One free value before and after.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct ValueReport {
     pub name: String,
     /// Declared unit; values below are in it.
@@ -49,7 +49,7 @@ pub struct ValueReport {
 }
 
 /// Agreement of one run, before and after.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct RunReport {
     pub name: String,
     /// `fit` or `holdout`.
@@ -59,7 +59,7 @@ pub struct RunReport {
 }
 
 /// Everything `emsc identify` found.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct Report {
     pub strategy: String,
     pub vehicle: String,
@@ -73,6 +73,8 @@ pub struct Report {
     pub holdout_prior: Option<Agreement>,
     pub holdout_identified: Option<Agreement>,
     /// Held-out windows of the fitting runs, s.
+    /// (from, to) s; `to` open (to the end of the run) is JSON `null`.
+    #[schemars(with = "Vec<(f64, Option<f64>)>")]
     pub held_windows: Vec<(f64, f64)>,
     pub held_windows_prior: Option<Agreement>,
     pub held_windows_identified: Option<Agreement>,
@@ -112,7 +114,7 @@ pub struct Input<'a> {
 }
 
 /// The depth-4 tree's engine-on agreement on the same steps.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct Baseline {
     pub fit: f64,
     pub holdout: Option<f64>,

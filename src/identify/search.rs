@@ -37,7 +37,7 @@ const LM_ITERS: usize = 6;
 const NM_ITERS: u64 = 400;
 
 /// What a value was found to act on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
     Decision,

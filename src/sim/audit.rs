@@ -42,7 +42,7 @@ pub struct Flows {
 }
 
 /// Losses per component, kJ.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Losses {
     pub engine_kj: f64,
     pub p0_motor_inverter_kj: f64,
@@ -58,7 +58,7 @@ pub struct Losses {
     pub starter_kj: f64,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct EnergyAudit {
     pub fuel_chemical_kj: f64,
     /// Change of the traction battery's chemical energy (negative = discharged).

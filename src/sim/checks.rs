@@ -13,7 +13,7 @@ pub const MAX_SPEED_ERROR_KMH: f64 = 5.0;
 pub const MAX_DISTANCE_ERROR_PCT: f64 = 2.0;
 
 /// The outcome of the checks, also written into the JSON summary (`checks`).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Checks {
     /// The energy audit closes within [`MAX_AUDIT_RESIDUAL`].
     pub audit_closes: bool,

@@ -4,7 +4,7 @@ use super::audit::EnergyAudit;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct ModeEnergy {
     /// Net battery energy at the terminals (discharge +), kWh.
     pub battery_kwh: f64,
@@ -12,7 +12,7 @@ pub struct ModeEnergy {
     pub fuel_kwh: f64,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct PhaseSummary {
     pub name: String,
     pub distance_km: f64,
@@ -22,7 +22,7 @@ pub struct PhaseSummary {
     pub battery_energy_kwh: f64,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Summary {
     pub vehicle: String,
     pub cycle: String,

@@ -48,7 +48,7 @@ pub fn utility_factor(d_km: f64) -> f64 {
     (1.0 - (-s).exp()).clamp(0.0, 1.0)
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, PartialEq, schemars::JsonSchema)]
 pub struct OvcCycle {
     pub index: usize,
     pub distance_km: f64,
@@ -65,7 +65,7 @@ pub struct OvcCycle {
     pub utility_factor: f64,
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, PartialEq, schemars::JsonSchema)]
 pub struct OvcReport {
     pub vehicle: String,
     pub cycle: String,

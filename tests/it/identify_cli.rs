@@ -38,6 +38,7 @@ fn identify_writes_the_strategy_the_report_and_json() {
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    crate::schema::assert_valid("identify.schema.json", &j);
     let held = j["held_windows_identified"]["engine_on_agreement"].as_f64().unwrap();
     let tree = j["baseline"]["held_windows"].as_f64().unwrap();
     assert!(held > tree, "held-out agreement {held} against the tree's {tree}");

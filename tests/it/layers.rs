@@ -43,6 +43,8 @@ const ALLOWED: &[(&str, &[&str])] = &[
     // The reports' shared plot helpers, and the run report.
     ("plot", &[]),
     ("run_report", &["plot", "sim"]),
+    // The outputs' JSON Schemas, from the types that write them.
+    ("schema", &["gap", "identify", "sim"]),
     (
         "gap",
         &[

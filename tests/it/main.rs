@@ -30,6 +30,7 @@ mod lint_soundness;
 mod mdf4;
 mod mutation;
 mod robustness;
+pub mod schema;
 mod sim_battery;
 mod sim_cycles;
 mod sim_determinism;

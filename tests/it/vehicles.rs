@@ -284,7 +284,9 @@ fn figures_quoted_in_vehicle_comments_are_what_emsc_prints() {
         let text = std::fs::read_to_string(path(stem)).unwrap();
         let lines: Vec<&str> = text.lines().collect();
         for (i, l) in lines.iter().enumerate() {
-            let Some(q) = l.split("SOC start → end").nth(1) else { continue };
+            let Some(q) = l.split("SOC start → end").nth(1) else {
+                continue;
+            };
             // The command is quoted on the lines before: `emsc run … --cycle X`.
             let cmd = lines[..i]
                 .iter()

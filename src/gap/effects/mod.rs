@@ -26,7 +26,7 @@ use super::replay::{RunEffects, Sim};
 
 /// Global parameters are shared by all runs (cross-validated by run);
 /// per-run ones are fitted on alternate time blocks of each run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Scope {
     Global,
