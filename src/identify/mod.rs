@@ -72,8 +72,8 @@ pub struct Report {
     /// Pooled over the held-out runs (nothing of them was used to fit).
     pub holdout_prior: Option<Agreement>,
     pub holdout_identified: Option<Agreement>,
-    /// Held-out windows of the fitting runs, s.
-    /// (from, to) s; `to` open (to the end of the run) is JSON `null`.
+    /// Held-out windows of the fitting runs: (from, to) s; `to` open (to the
+    /// end of the run) is JSON `null`.
     #[schemars(with = "Vec<(f64, Option<f64>)>")]
     pub held_windows: Vec<(f64, f64)>,
     pub held_windows_prior: Option<Agreement>,

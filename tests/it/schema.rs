@@ -105,3 +105,34 @@ fn gap_output_follows_its_schema() {
     );
     assert_valid("gap.schema.json", &j);
 }
+
+/// Every field of every JSON output is named in the command's doc.
+#[test]
+fn every_output_field_is_documented() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (schema, doc) in [
+        ("run.schema.json", "docs/outputs.md"),
+        ("run_wltp_ovc.schema.json", "docs/outputs.md"),
+        ("gap.schema.json", "docs/gap.md"),
+        ("identify.schema.json", "docs/identify.md"),
+    ] {
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir().join(schema)).unwrap()).unwrap();
+        let text = std::fs::read_to_string(root.join(doc)).unwrap();
+        let mut names = std::collections::BTreeSet::new();
+        fn walk(v: &serde_json::Value, names: &mut std::collections::BTreeSet<String>) {
+            match v {
+                serde_json::Value::Object(m) => {
+                    if let Some(serde_json::Value::Object(p)) = m.get("properties") {
+                        names.extend(p.keys().cloned());
+                    }
+                    m.values().for_each(|x| walk(x, names));
+                }
+                serde_json::Value::Array(a) => a.iter().for_each(|x| walk(x, names)),
+                _ => {}
+            }
+        }
+        walk(&s, &mut names);
+        let missing: Vec<&String> = names.iter().filter(|n| !text.contains(n.as_str())).collect();
+        assert!(missing.is_empty(), "{doc} does not name {missing:?} of {schema}");
+    }
+}
