@@ -108,16 +108,18 @@ fn cumulative(rate: &[f64], dt_s: f64, scale: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The start of a report page with its title (escaped here).
+fn head(title: &str) -> String {
+    format!(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>{}</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} pre{{background:#f4f4f4;padding:8px;white-space:pre-wrap}}</style></head><body>",
+        esc(title)
+    )
+}
+
 /// The page for one run. `trace` must hold the run's steps.
 pub fn page(s: &Summary, trace: &Trace) -> String {
     let dt = s.dt_s;
-    let mut out = String::new();
-    let _ = write!(
-        out,
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>emsc run: {v} on {cy}</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} pre{{background:#f4f4f4;padding:8px;white-space:pre-wrap}}</style></head><body>",
-        v = esc(&s.vehicle),
-        cy = esc(&s.cycle)
-    );
+    let mut out = head(&format!("emsc run: {} on {}", s.vehicle, s.cycle));
     let _ = write!(
         out,
         "<h1>emsc run — {} on {}</h1><p>{:.3} km in {:.0} s at dt {} s: fuel {:.1} g ({:.2} l/100 km, CO2 {:.1} g/km), SOC {:.1} → {:.1} %, {} engine starts.</p>",
@@ -277,13 +279,7 @@ fn cycle_bars(values: &[f64], n_cd: usize, y_desc: &str, out: &mut String) -> Re
 /// and the CS test's traces, and the report's text.
 pub fn ovc_page(o: &crate::sim::wltp::OvcRun) -> String {
     let r = &o.report;
-    let mut out = String::new();
-    let _ = write!(
-        out,
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>emsc WLTP OVC: {v} on {cy}</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} pre{{background:#f4f4f4;padding:8px;white-space:pre-wrap}}</style></head><body>",
-        v = esc(&r.vehicle),
-        cy = esc(&r.cycle)
-    );
+    let mut out = head(&format!("emsc WLTP OVC: {} on {}", r.vehicle, r.cycle));
     let _ = write!(
         out,
         "<h1>emsc WLTP OVC-HEV procedure — {} on {}</h1><p>UF-weighted CO2 <b>{:.1} g/km</b>, electric {:.1} Wh/km; {} CD cycles ({}), CD range {:.1} km, electric range {:.1} km; CS test {:.1} g/km.</p>",

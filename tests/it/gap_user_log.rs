@@ -157,22 +157,26 @@ fn a_users_log_imports_replays_from_its_first_speed_launches_and_reports() {
     }
     assert!(run.get(Channel::Speed).unwrap()[0] > 99.0 / 3.6, "SI: m/s");
 
-    // The whole job as a user runs it: base = the trip's last, warm part.
+    // The whole job as a user runs it: base = the trip's last, warm part;
+    // target = the whole trip and its window without fuel.
     let arg = |p: &std::path::Path, w: &str| format!("{}{w}", p.display());
-    let out = Command::new(env!("CARGO_BIN_EXE_emsc"))
-        .args(["gap", "--vehicle"])
-        .arg(root().join("vehicles/co2mpas_hev.ron"))
-        .arg("--columns")
-        .arg(&map_path)
-        .args(["--base", &arg(&log, "@380:")])
-        .args([
-            "--target",
-            &arg(&log, ""),
-            &arg(&log, &format!("@{}:{}", NO_FUEL.0, NO_FUEL.1)),
-        ])
-        .args(["--measured-split", "--format", "json"])
-        .output()
-        .unwrap();
+    let gap = |format: &str| {
+        Command::new(env!("CARGO_BIN_EXE_emsc"))
+            .args(["gap", "--vehicle"])
+            .arg(root().join("vehicles/co2mpas_hev.ron"))
+            .arg("--columns")
+            .arg(&map_path)
+            .args(["--base", &arg(&log, "@380:")])
+            .args([
+                "--target",
+                &arg(&log, ""),
+                &arg(&log, &format!("@{}:{}", NO_FUEL.0, NO_FUEL.1)),
+            ])
+            .args(["--measured-split", "--format", format])
+            .output()
+            .unwrap()
+    };
+    let out = gap("json");
     let (stdout, stderr) = (
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr),
@@ -220,20 +224,7 @@ fn a_users_log_imports_replays_from_its_first_speed_launches_and_reports() {
     // The text report: no NaN anywhere (a run without fuel has no relative
     // error, it is not averaged in), each warning once though three runs
     // come from the one file.
-    let text = Command::new(env!("CARGO_BIN_EXE_emsc"))
-        .args(["gap", "--vehicle"])
-        .arg(root().join("vehicles/co2mpas_hev.ron"))
-        .arg("--columns")
-        .arg(&map_path)
-        .args(["--base", &arg(&log, "@380:")])
-        .args([
-            "--target",
-            &arg(&log, ""),
-            &arg(&log, &format!("@{}:{}", NO_FUEL.0, NO_FUEL.1)),
-        ])
-        .arg("--measured-split")
-        .output()
-        .unwrap();
+    let text = gap("text");
     let (stdout, stderr) = (
         String::from_utf8_lossy(&text.stdout),
         String::from_utf8_lossy(&text.stderr),
