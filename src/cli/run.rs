@@ -123,42 +123,7 @@ pub fn main(a: RunArgs) -> ExitCode {
     let mut vm = setup.controller();
     let ctrl: &mut dyn Controller = &mut vm;
     if a.procedure == Procedure::WltpOvc {
-        if a.trace.is_some() {
-            return report(miette::miette!(
-                help = "`--report FILE.html` plots both tests of the procedure; for a CSV trace run a cycle alone (`--procedure single --soc0 …`)",
-                "--trace is written for a single run only, not for --procedure wltp-ovc"
-            ));
-        }
-        if spec.battery.is_none() || spec.engine.is_none() {
-            return report(miette::miette!(
-                help = "the OVC procedure needs an engine and a traction battery",
-                "vehicle `{name}` is not a plug-in hybrid"
-            ));
-        }
-        // The CD test starts from a full battery unless --soc0 says otherwise.
-        let plant = if a.soc0.is_none() {
-            plant.clone().with_initial_soc(1.0)
-        } else {
-            plant.clone()
-        };
-        let run =
-            match emsc::sim::wltp::ovc_procedure_traced(&plant, &cycle, ctrl, a.dt, None, usize::from(a.max_cycles)) {
-                Ok(r) => r,
-                Err(e) => return report(e),
-            };
-        if let Some(path) = &a.report {
-            match std::fs::write(path, emsc::run_report::ovc_page(&run)) {
-                Ok(()) => eprintln!("report written to {}", path.display()),
-                Err(e) => return report(miette::miette!("cannot write report `{}`: {e}", path.display())),
-            }
-        }
-        let rep = run.report;
-        let out = match a.format {
-            Format::Text => rep.to_text(),
-            Format::Json => serde_json::to_string_pretty(&rep).unwrap_or_default() + "\n",
-        };
-        let _ = std::io::stdout().write_all(out.as_bytes());
-        return ExitCode::SUCCESS;
+        return wltp_ovc(&a, &name, spec, plant, &cycle, ctrl);
     }
     // The summary needs no trace: keep one only when it is written, so a
     // long run's memory does not grow with its length.
@@ -222,6 +187,52 @@ pub fn main(a: RunArgs) -> ExitCode {
         );
         return ExitCode::from(1);
     }
+    ExitCode::SUCCESS
+}
+
+/// `--procedure wltp-ovc`: the CD and CS tests, the report on stdout, the page with `--report`.
+fn wltp_ovc(
+    a: &RunArgs,
+    name: &str,
+    spec: &emsc::vehicle::VehicleSpec,
+    plant: &emsc::sim::Plant,
+    cycle: &emsc::cycle::Cycle,
+    ctrl: &mut dyn Controller,
+) -> ExitCode {
+    if a.trace.is_some() {
+        return report(miette::miette!(
+            help = "`--report FILE.html` plots both tests of the procedure; for a CSV trace run a cycle alone (`--procedure single --soc0 …`)",
+            "--trace is written for a single run only, not for --procedure wltp-ovc"
+        ));
+    }
+    if spec.battery.is_none() || spec.engine.is_none() {
+        return report(miette::miette!(
+            help = "the OVC procedure needs an engine and a traction battery",
+            "vehicle `{name}` is not a plug-in hybrid"
+        ));
+    }
+    // The CD test starts from a full battery unless --soc0 says otherwise.
+    let plant = if a.soc0.is_none() {
+        plant.clone().with_initial_soc(1.0)
+    } else {
+        plant.clone()
+    };
+    let run = match emsc::sim::wltp::ovc_procedure_traced(&plant, cycle, ctrl, a.dt, None, usize::from(a.max_cycles)) {
+        Ok(r) => r,
+        Err(e) => return report(e),
+    };
+    if let Some(path) = &a.report {
+        match std::fs::write(path, emsc::run_report::ovc_page(&run)) {
+            Ok(()) => eprintln!("report written to {}", path.display()),
+            Err(e) => return report(miette::miette!("cannot write report `{}`: {e}", path.display())),
+        }
+    }
+    let rep = run.report;
+    let out = match a.format {
+        Format::Text => rep.to_text(),
+        Format::Json => serde_json::to_string_pretty(&rep).unwrap_or_default() + "\n",
+    };
+    let _ = std::io::stdout().write_all(out.as_bytes());
     ExitCode::SUCCESS
 }
 
