@@ -1,7 +1,7 @@
-//! What the HTML reports of `gap` and `identify` share: escaping, the
-//! error type of a plot, the embedding of one SVG plot (a failed plot says
-//! so on the page instead of failing the report), padded axis ranges and
-//! the legend box.
+//! What the HTML reports of `run`, `gap` and `identify` share: escaping,
+//! the error type of a plot, the embedding of one SVG plot (a failed plot
+//! says so on the page instead of failing the report), padded axis ranges,
+//! the legend box and lines over time.
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -66,4 +66,43 @@ pub fn row_labels(names: &[String]) -> impl Fn(&f64) -> String + '_ {
             String::new()
         }
     }
+}
+
+/// One line of a chart over time: its values per step, colour and label.
+pub struct Line<'a> {
+    pub label: &'a str,
+    pub colour: RGBColor,
+    pub values: Vec<f64>,
+}
+
+/// Lines over time (value `i` at x = i·`dx`) on a 960 × 260 chart with
+/// labelled axes and a legend, each drawn with at most `max_points` points
+/// (a 1 ms run has millions of steps).
+pub fn lines(lines: &[Line<'_>], dx: f64, x_desc: &str, y_desc: &str, max_points: usize, out: &mut String) -> Res {
+    let n = lines.iter().map(|l| l.values.len()).max().unwrap_or(0).max(2);
+    let x1 = (n - 1) as f64 * dx;
+    let (y0, y1) = range(lines.iter().flat_map(|l| l.values.iter().copied()));
+    let root = SVGBackend::with_string(out, (960, 260)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut c = ChartBuilder::on(&root)
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x1, y0..y1)
+        .map_err(err)?;
+    c.configure_mesh().x_desc(x_desc).y_desc(y_desc).draw().map_err(err)?;
+    let step = (n / max_points.max(1)).max(1);
+    for l in lines {
+        let colour = l.colour;
+        c.draw_series(LineSeries::new(
+            (0..l.values.len()).step_by(step).map(|i| (i as f64 * dx, l.values[i])),
+            colour.stroke_width(1),
+        ))
+        .map_err(err)?
+        .label(l.label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], colour.stroke_width(2)));
+    }
+    legend(&mut c)?;
+    root.present().map_err(err)?;
+    Ok(())
 }

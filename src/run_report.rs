@@ -2,7 +2,7 @@
 //! at first in a run: speed against the cycle, SOC, engine and machine
 //! torque, the modes, cumulative fuel and battery energy, and the summary.
 
-use crate::plot::{err, esc, legend, range, row_labels, svg, Res};
+use crate::plot::{err, esc, range, row_labels, svg, Line, Res};
 use crate::sim::summary::Summary;
 use crate::sim::trace::{col, MachineColumns, Trace};
 use plotters::prelude::*;
@@ -12,13 +12,6 @@ const W: u32 = 960;
 /// Most points a line is drawn with (a 1 ms run has millions of steps).
 const MAX_POINTS: usize = 3000;
 
-/// One line of a chart: label, colour and values per step.
-struct Line<'a> {
-    label: &'a str,
-    colour: RGBColor,
-    values: Vec<f64>,
-}
-
 const BLUE: RGBColor = RGBColor(31, 119, 180);
 const RED: RGBColor = RGBColor(214, 39, 40);
 const GREEN: RGBColor = RGBColor(44, 160, 44);
@@ -26,38 +19,7 @@ const GREY: RGBColor = RGBColor(127, 127, 127);
 
 /// Lines over time (min) with a labelled value axis.
 fn chart(lines: &[Line<'_>], dt_s: f64, y_desc: &str, out: &mut String) -> Res {
-    let n = lines.iter().map(|l| l.values.len()).max().unwrap_or(0).max(2);
-    let t1 = (n - 1) as f64 * dt_s / 60.0;
-    let (y0, y1) = range(lines.iter().flat_map(|l| l.values.iter().copied()));
-    let root = SVGBackend::with_string(out, (W, 260)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let mut c = ChartBuilder::on(&root)
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..t1, y0..y1)
-        .map_err(err)?;
-    c.configure_mesh()
-        .x_desc("time (min)")
-        .y_desc(y_desc)
-        .draw()
-        .map_err(err)?;
-    let step = (n / MAX_POINTS).max(1);
-    for l in lines {
-        let colour = l.colour;
-        c.draw_series(LineSeries::new(
-            (0..l.values.len())
-                .step_by(step)
-                .map(|i| (i as f64 * dt_s / 60.0, l.values[i])),
-            colour.stroke_width(1),
-        ))
-        .map_err(err)?
-        .label(l.label)
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], colour.stroke_width(2)));
-    }
-    legend(&mut c)?;
-    root.present().map_err(err)?;
-    Ok(())
+    crate::plot::lines(lines, dt_s / 60.0, "time (min)", y_desc, MAX_POINTS, out)
 }
 
 /// Time share of each mode as horizontal bars, %.

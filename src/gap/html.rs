@@ -5,7 +5,7 @@
 //! energy of every run.
 
 use super::report::{Report, TracePlot};
-use crate::plot::{err, esc, legend, range, row_labels, svg, Res};
+use crate::plot::{err, esc, legend, range, row_labels, svg, Line, Res};
 use plotters::prelude::*;
 use std::fmt::Write;
 
@@ -23,40 +23,24 @@ fn display_unit(channel: &str) -> (&'static str, f64) {
 /// Measured (black), before (red) and after (blue) over time.
 fn trace(t: &TracePlot, out: &mut String) -> Res {
     let (unit, k) = display_unit(&t.channel);
+    let line = |label, colour, v: &[f64]| Line {
+        label,
+        colour,
+        values: v.iter().map(|x| x * k).collect(),
+    };
     let series = [
-        (&t.measured, BLACK, "measured"),
-        (&t.before, RGBColor(214, 39, 40), "model before"),
-        (&t.after, RGBColor(31, 119, 180), "model after"),
+        line("measured", BLACK, &t.measured),
+        line("model before", RGBColor(214, 39, 40), &t.before),
+        line("model after", RGBColor(31, 119, 180), &t.after),
     ];
-    let n = t.measured.len().max(2);
-    let t1 = (n - 1) as f64 * t.dt_s;
-    let (y0, y1) = range(series.iter().flat_map(|(v, _, _)| v.iter().map(|x| x * k)));
-    let root = SVGBackend::with_string(out, (W, 260)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let mut c = ChartBuilder::on(&root)
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..t1, y0..y1)
-        .map_err(err)?;
-    c.configure_mesh()
-        .x_desc("time (s)")
-        .y_desc(format!("{} ({unit})", t.channel))
-        .draw()
-        .map_err(err)?;
-    let step = (n / 1500).max(1);
-    for (v, col, label) in series {
-        c.draw_series(LineSeries::new(
-            (0..v.len()).step_by(step).map(|i| (i as f64 * t.dt_s, v[i] * k)),
-            col.stroke_width(1),
-        ))
-        .map_err(err)?
-        .label(label)
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], col.stroke_width(2)));
-    }
-    legend(&mut c)?;
-    root.present().map_err(err)?;
-    Ok(())
+    crate::plot::lines(
+        &series,
+        t.dt_s,
+        "time (s)",
+        &format!("{} ({unit})", t.channel),
+        1500,
+        out,
+    )
 }
 
 /// Speed bins of `where` (0-20 … 140-160 km/h) and wheel power bins, in order.
