@@ -38,9 +38,14 @@ struct Current {
     sims: Vec<Sim>,
 }
 
-pub(super) fn calibrate(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>]) -> Result<BaseCalibration, GapError> {
-    let base_fx0 = known_fx(&inp.base, &RunEffects::default(), cfg);
-    let sims0 = replay_all(inp, &inp.base, &base_fx0)?;
+/// `sims0`: the base runs replayed with the vehicle as written (the follow
+/// check's replays, [`super::exclude`]).
+pub(super) fn calibrate(
+    inp: &Input<'_>,
+    cfg: &Config,
+    cat: &[Box<dyn Effect>],
+    sims0: Vec<Sim>,
+) -> Result<BaseCalibration, GapError> {
     let base_idx: Vec<usize> = BASE_EFFECTS
         .iter()
         .filter_map(|id| cat.iter().position(|e| e.id() == *id))

@@ -8,7 +8,7 @@
 use super::error::GapError;
 use super::follow::{self, Follow};
 use super::import::Run;
-use super::replay::RunEffects;
+use super::replay::{RunEffects, Sim};
 use super::{known_fx, replay_all, Config, Input};
 
 /// A run left out because the model did not follow it.
@@ -35,21 +35,35 @@ impl Excluded {
     }
 }
 
+/// What is left after the follow check.
+pub(super) struct Followed<'a> {
+    /// `inp` without the runs the model does not follow.
+    pub input: Input<'a>,
+    pub excluded: Vec<Excluded>,
+    /// The kept base runs replayed with the vehicle as written (the base
+    /// calibration starts from them).
+    pub base_sims: Vec<Sim>,
+}
+
 /// `inp` without the runs the model does not follow, and those runs. An
 /// error when every target run, or every base run given, is excluded.
-pub(super) fn unfollowed<'a>(inp: &Input<'a>, cfg: &Config) -> Result<(Input<'a>, Vec<Excluded>), GapError> {
+pub(super) fn unfollowed<'a>(inp: &Input<'a>, cfg: &Config) -> Result<Followed<'a>, GapError> {
     let mut excluded = Vec::new();
-    let mut keep = |runs: &[Run], set: &'static str| -> Result<Vec<Run>, GapError> {
+    let mut keep = |runs: &[Run], set: &'static str| -> Result<(Vec<Run>, Vec<Sim>), GapError> {
         let sims = replay_all(inp, runs, &known_fx(runs, &RunEffects::default(), cfg))?;
         let mut kept = Vec::with_capacity(runs.len());
-        for (r, s) in runs.iter().zip(&sims) {
-            match follow::check(r, s) {
+        let mut kept_sims = Vec::with_capacity(runs.len());
+        for (r, s) in runs.iter().zip(sims) {
+            match follow::check(r, &s) {
                 Some(f) if !f.followed => excluded.push(Excluded {
                     run: r.name.clone(),
                     set,
                     follow: f,
                 }),
-                _ => kept.push(r.clone()),
+                _ => {
+                    kept.push(r.clone());
+                    kept_sims.push(s);
+                }
             }
         }
         // Without a holdout the diagnosis still stands; without base or target runs it does not.
@@ -60,13 +74,13 @@ pub(super) fn unfollowed<'a>(inp: &Input<'a>, cfg: &Config) -> Result<(Input<'a>
                 runs: lines.join("; "),
             });
         }
-        Ok(kept)
+        Ok((kept, kept_sims))
     };
-    let base = keep(&inp.base, "base")?;
-    let target = keep(&inp.target, "target")?;
-    let holdout = keep(&inp.holdout, "holdout")?;
-    Ok((
-        Input {
+    let (base, base_sims) = keep(&inp.base, "base")?;
+    let (target, _) = keep(&inp.target, "target")?;
+    let (holdout, _) = keep(&inp.holdout, "holdout")?;
+    Ok(Followed {
+        input: Input {
             spec: inp.spec,
             make: inp.make,
             base,
@@ -74,5 +88,6 @@ pub(super) fn unfollowed<'a>(inp: &Input<'a>, cfg: &Config) -> Result<(Input<'a>
             holdout,
         },
         excluded,
-    ))
+        base_sims,
+    })
 }

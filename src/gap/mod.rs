@@ -234,11 +234,15 @@ pub fn diagnose_with(
 ) -> Result<Report, GapError> {
     check_input(inp, cfg)?;
     // 0. Runs the model cannot follow are left out (and listed).
-    let (followed, excluded) = exclude::unfollowed(inp, cfg)?;
+    let exclude::Followed {
+        input: followed,
+        excluded,
+        base_sims,
+    } = exclude::unfollowed(inp, cfg)?;
     let inp = &followed;
     let cat = effects::catalogue();
     // 1. Base calibration on the nominal runs.
-    let base = base_fit::calibrate(inp, cfg, &cat)?;
+    let base = base_fit::calibrate(inp, cfg, &cat, base_sims)?;
     // 2. Replay target and holdout with the base model.
     let (fx_t, fx_h) = (
         known_fx(&inp.target, &base.fx, cfg),
