@@ -3,7 +3,8 @@
 
 use emsc::hcu::Controller;
 use emsc::setup::SetupOptions;
-use emsc::sim::{simulate, PlantOptions, RoadLoadSet, SimOptions};
+use emsc::sim::trace::{CsvRows, Trace};
+use emsc::sim::{PlantOptions, RoadLoadSet, SimOptions, Simulation};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -48,9 +49,12 @@ pub struct RunArgs {
     /// Road-load set (and test mass); by default NEDC for the NEDC, WLTP otherwise.
     #[arg(long, value_enum)]
     pub road_load: Option<RoadLoadArg>,
-    /// Write the per-step trace as CSV.
+    /// Write the per-step trace as CSV (streamed to the file as the run goes).
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
+    /// With --trace: write every N-th step only (from the first).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub trace_every: u64,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
     /// Test procedure.
@@ -87,14 +91,16 @@ pub fn main(a: RunArgs) -> ExitCode {
         Ok(c) => c,
         Err(e) => return report(e),
     };
-    let sampled = match cycle.resample(a.dt) {
-        Ok(c) => c,
+    // The run walks the cycle's grid: no stored resampling, so its memory
+    // does not grow with the number of steps.
+    let grid = match emsc::cycle::Grid::new(&cycle, a.dt) {
+        Ok(g) => g,
         Err(e) => return report(e),
     };
     let road_load = match a.road_load {
         Some(RoadLoadArg::Nedc) => RoadLoadSet::Nedc,
         Some(RoadLoadArg::Wltp) => RoadLoadSet::Wltp,
-        None if sampled.name.eq_ignore_ascii_case("nedc") => RoadLoadSet::Nedc,
+        None if grid.name().eq_ignore_ascii_case("nedc") => RoadLoadSet::Nedc,
         None => RoadLoadSet::Wltp,
     };
     if let Some(s) = a.soc0 {
@@ -116,7 +122,7 @@ pub fn main(a: RunArgs) -> ExitCode {
         Err(e) => return report(e),
     };
     let spec = &setup.vehicle.spec;
-    if let Err(e) = sampled.check_gears(spec.transmission.gear_ratios.len()) {
+    if let Err(e) = grid.check_gears(spec.transmission.gear_ratios.len()) {
         return report(e);
     }
     let plant = &setup.plant;
@@ -125,28 +131,37 @@ pub fn main(a: RunArgs) -> ExitCode {
     if a.procedure == Procedure::WltpOvc {
         return wltp_ovc(&a, &name, spec, plant, &cycle, ctrl);
     }
-    // The summary needs no trace: keep one only when it is written, so a
-    // long run's memory does not grow with its length.
-    let sim_opts = SimOptions {
-        record_trace: a.trace.is_some() || a.report.is_some(),
-        ..Default::default()
+    // The trace is streamed to its file; only the HTML page keeps one in
+    // memory (it plots it).
+    ctrl.reset();
+    let mut sim = Simulation::on_grid(
+        plant,
+        grid.clone(),
+        &SimOptions {
+            record_trace: false,
+            ..Default::default()
+        },
+    );
+    let kept = a.report.as_ref().map(|_| Trace::new(grid.n, plant.trace_columns()));
+    let csv = match &a.trace {
+        Some(path) => {
+            let every = usize::try_from(a.trace_every).unwrap_or(usize::MAX);
+            match open_trace(path, &trace_metadata(&a, &setup, &grid, road_load), plant, every) {
+                Ok(w) => Some(w),
+                Err(e) => return report(miette::miette!("cannot write trace `{}`: {e}", path.display())),
+            }
+        }
+        None => None,
     };
-    let r = simulate(plant, &sampled, ctrl, &sim_opts);
-    if let Some(path) = &a.trace {
-        let f = match std::fs::File::create(path) {
-            Ok(f) => f,
-            Err(e) => return report(miette::miette!("cannot write trace `{}`: {e}", path.display())),
-        };
-        let mut w = std::io::BufWriter::new(f);
-        let meta = trace_metadata(&a, &setup, &sampled, road_load);
-        if let Err(e) = w
-            .write_all(meta.as_bytes())
-            .and_then(|_| r.trace.write_csv(&mut w))
-            .and_then(|_| w.flush())
-        {
+    let mut sinks = (csv, kept);
+    sim.run_into(ctrl, &mut sinks);
+    let (csv, kept) = sinks;
+    if let (Some(path), Some(rows)) = (&a.trace, csv) {
+        if let Err(e) = rows.finish() {
             return report(miette::miette!("cannot write trace `{}`: {e}", path.display()));
         }
     }
+    let r = sim.finish();
     let checks = r.summary.checks();
     let out = match a.format {
         Format::Text => r.summary.to_text(),
@@ -166,7 +181,10 @@ pub fn main(a: RunArgs) -> ExitCode {
         eprintln!("trace written to {}", path.display());
     }
     if let Some(path) = &a.report {
-        match std::fs::write(path, emsc::run_report::page(&r.summary, &r.trace)) {
+        match std::fs::write(
+            path,
+            emsc::run_report::page(&r.summary, kept.as_ref().unwrap_or(&r.trace)),
+        ) {
             Ok(()) => eprintln!("report written to {}", path.display()),
             Err(e) => return report(miette::miette!("cannot write report `{}`: {e}", path.display())),
         }
@@ -236,12 +254,24 @@ fn wltp_ovc(
     ExitCode::SUCCESS
 }
 
+/// The trace file, its metadata and header written: rows are added as the run produces them.
+fn open_trace(
+    path: &std::path::Path,
+    meta: &str,
+    plant: &emsc::sim::Plant,
+    every: usize,
+) -> std::io::Result<CsvRows<std::io::BufWriter<std::fs::File>>> {
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    w.write_all(meta.as_bytes())?;
+    CsvRows::new(w, plant.trace_columns(), every)
+}
+
 /// The trace's first lines (`# key: value`, before the CSV header): what
 /// produced it, so a trace file read months later says how to reproduce it.
 fn trace_metadata(
     a: &RunArgs,
     setup: &emsc::setup::Setup,
-    sampled: &emsc::cycle::SampledCycle,
+    grid: &emsc::cycle::Grid<'_>,
     road_load: RoadLoadSet,
 ) -> String {
     let p = &setup.plant;
@@ -260,9 +290,9 @@ fn trace_metadata(
         setup.vehicle.spec.name,
         setup.strategy.name,
         fnv1a64(setup.strategy.text.as_bytes()),
-        sampled.name,
-        sampled.n,
-        sampled.dt_s,
+        grid.name(),
+        grid.n,
+        grid.dt_s,
         match road_load {
             RoadLoadSet::Nedc => "NEDC",
             RoadLoadSet::Wltp => "WLTP",

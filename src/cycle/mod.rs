@@ -14,6 +14,7 @@ mod bundled;
 mod csv;
 mod error;
 mod grade;
+mod grid;
 pub mod nedc;
 mod repeat;
 mod resample;
@@ -22,7 +23,7 @@ pub use bundled::{bundled, bundled_names, canonical_name};
 pub use csv::parse_csv;
 pub use error::CycleError;
 pub use grade::{grade_from_elevation, GRADE_CLAMP, GRADE_WINDOW_M};
-pub use resample::MAX_SAMPLES;
+pub use grid::{Grid, GridCursor, Sample, MAX_SAMPLES};
 
 use serde::{Deserialize, Serialize};
 
@@ -319,6 +320,19 @@ impl SampledCycle {
     /// Duration covered by the grid, `(n - 1)·dt`, s.
     pub fn duration_s(&self) -> f64 {
         self.n.saturating_sub(1) as f64 * self.dt_s
+    }
+
+    /// The values at grid point `k` (< `n`).
+    #[inline]
+    pub fn sample(&self, k: usize) -> Sample {
+        Sample {
+            v_mps: self.v_mps[k],
+            a_mps2: self.a_mps2[k],
+            grade_rad: self.grade_rad[k],
+            gear: self.gear[k],
+            phase: self.phase[k],
+            key_on: self.key_on.get(k).copied().unwrap_or(true),
+        }
     }
 
     /// Distance by trapezoidal integration of `v_mps`, m.

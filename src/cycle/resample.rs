@@ -1,73 +1,25 @@
-//! Resampling a [`Cycle`] onto the fixed simulation grid.
+//! Resampling a [`Cycle`] onto the fixed simulation grid, every point stored.
 
+use super::grid::Grid;
 use super::{Cycle, CycleError, SampledCycle};
 
-/// Largest accepted time step, s.
-pub(crate) const DT_MAX_S: f64 = 10.0;
-/// Largest grid accepted: a run keeps its per-step trace (≈ 400 bytes a
-/// step), so this bounds a run's memory at about 1.6 GB (WLTC 3b at
-/// 1 ms is 1.8 M steps).
-pub const MAX_SAMPLES: usize = 4_000_000;
-
 pub(crate) fn resample(c: &Cycle, dt_s: f64) -> Result<SampledCycle, CycleError> {
-    if !dt_s.is_finite() || dt_s <= 0.0 || dt_s > DT_MAX_S {
-        return Err(CycleError::DtOutOfRange { dt_s, max_s: DT_MAX_S });
-    }
-    c.validate()?;
-    let t0 = c.time_s[0];
-    let dur = c.duration_s();
-    // Tolerance so that e.g. 1180 / 0.1 = 11799.999… still yields the end sample.
-    let steps = (dur / dt_s + 1e-9).floor();
-    if steps.is_nan() || steps >= MAX_SAMPLES as f64 {
-        return Err(CycleError::TooManySamples {
-            name: c.name.clone(),
-            duration_s: dur,
-            dt_s,
-            limit: MAX_SAMPLES,
-        });
-    }
-    let n = steps as usize + 1;
-    // A grid time within `eps` of a sample time counts as that sample (gear, phase).
-    let eps = 1e-9 * (1.0 + dur);
-
+    let grid = Grid::new(c, dt_s)?;
+    let n = grid.n;
     let mut v = Vec::with_capacity(n);
+    let mut a = Vec::with_capacity(n);
     let mut grade = Vec::with_capacity(n);
     let mut gear = Vec::with_capacity(n);
     let mut phase = Vec::with_capacity(n);
-
-    let times = &c.time_s;
-    let last = times.len() - 1;
-    let mut j = 0usize; // segment index: times[j] <= t < times[j+1]
-    let mut p = 0usize; // phase index
-    for k in 0..n {
-        let t = (k as f64 * dt_s).min(dur);
-        let ta = t + t0;
-        while j + 1 < last && times[j + 1] <= ta {
-            j += 1;
-        }
-        let (x0, x1) = (times[j], times[j + 1]);
-        let w = ((ta - x0) / (x1 - x0)).clamp(0.0, 1.0);
-        v.push(lerp(c.speed_mps[j], c.speed_mps[j + 1], w));
-        grade.push(lerp(c.grade_rad[j], c.grade_rad[j + 1], w));
-        gear.push(match &c.gear {
-            Some(g) => {
-                // Sample-and-hold: the last sample at or before t (with tolerance).
-                if x1 - ta <= eps {
-                    g[j + 1]
-                } else {
-                    g[j]
-                }
-            }
-            None => 0,
-        });
-        while p + 1 < c.phases.len() && c.phases[p].end_s - t0 <= t + eps {
-            p += 1;
-        }
-        phase.push(u16::try_from(p).unwrap_or(u16::MAX));
-    }
-    let mut a = Vec::with_capacity(n);
-    for k in 0..n {
-        a.push(if k + 1 < n { (v[k + 1] - v[k]) / dt_s } else { 0.0 });
+    let mut key_on = Vec::with_capacity(n);
+    let mut cur = grid.cursor();
+    while let Some(s) = cur.next_sample() {
+        v.push(s.v_mps);
+        a.push(s.a_mps2);
+        grade.push(s.grade_rad);
+        gear.push(s.gear);
+        phase.push(s.phase);
+        key_on.push(s.key_on);
     }
     Ok(SampledCycle {
         name: c.name.clone(),
@@ -79,17 +31,8 @@ pub(crate) fn resample(c: &Cycle, dt_s: f64) -> Result<SampledCycle, CycleError>
         gear,
         phase,
         phases: c.phases.clone(),
-        key_on: (0..n)
-            .map(|k| {
-                let t = k as f64 * dt_s + t0;
-                !c.key_off.iter().any(|&(a, b)| t >= a && t < b)
-            })
-            .collect(),
+        key_on,
     })
-}
-
-fn lerp(a: f64, b: f64, w: f64) -> f64 {
-    a + (b - a) * w
 }
 
 #[cfg(test)]

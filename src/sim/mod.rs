@@ -12,6 +12,10 @@
 //! ([`Simulation::finish`]). For repeated runs (benchmarks, parameter
 //! sweeps) [`Simulation::reset`] and [`Simulation::with_trace`] reuse the
 //! trace storage, so a re-run does not page-fault 6.6 MB in again.
+//! [`Simulation::on_grid`] walks the cycle's grid instead of a stored
+//! resampling, and [`Simulation::run_into`] hands each trace row to a
+//! [`trace::RowSink`] (e.g. [`trace::CsvRows`], a file): a run's memory then
+//! does not grow with its length.
 
 pub mod audit;
 pub mod checks;
@@ -23,7 +27,7 @@ pub mod summary;
 pub mod trace;
 pub mod wltp;
 
-use crate::cycle::SampledCycle;
+use crate::cycle::{Grid, GridCursor, Phase, Sample, SampledCycle};
 use crate::hcu::{Controller, HcuInputs, HcuOutputs, Mode};
 use audit::{EnergyAudit, Flows};
 pub use effects::Effects;
@@ -31,7 +35,7 @@ pub use plant::{Plant, PlantError, PlantFault, PlantOptions, RoadLoadSet};
 pub use step::{InitialState, State};
 use step::{Prep, Tally};
 use summary::{ModeEnergy, PhaseSummary, Summary};
-use trace::{MachineColumns, Trace};
+use trace::{RowSink, Trace};
 
 /// The steps a run may use, s: the range the model is tested to converge
 /// over (`tests/it/sim_dt.rs`). `emsc run` and `emsc gap` refuse others.
@@ -67,10 +71,89 @@ pub struct SimResult {
     pub end: State,
 }
 
+/// The cycle a run steps through: every sample stored, or a grid walked in order.
+enum Source<'a> {
+    Stored(&'a SampledCycle),
+    Grid { grid: Grid<'a>, cursor: GridCursor<'a> },
+}
+
+impl Source<'_> {
+    fn n(&self) -> usize {
+        match self {
+            Source::Stored(c) => {
+                c.n.min(c.v_mps.len())
+                    .min(c.a_mps2.len())
+                    .min(c.grade_rad.len())
+                    .min(c.gear.len())
+                    .min(c.phase.len())
+            }
+            Source::Grid { grid, .. } => grid.n,
+        }
+    }
+
+    fn dt_s(&self) -> f64 {
+        match self {
+            Source::Stored(c) => c.dt_s,
+            Source::Grid { grid, .. } => grid.dt_s,
+        }
+    }
+
+    fn name(&self) -> &str {
+        match self {
+            Source::Stored(c) => &c.name,
+            Source::Grid { grid, .. } => grid.name(),
+        }
+    }
+
+    fn phases(&self) -> &[Phase] {
+        match self {
+            Source::Stored(c) => &c.phases,
+            Source::Grid { grid, .. } => grid.phases(),
+        }
+    }
+
+    fn duration_s(&self) -> f64 {
+        match self {
+            Source::Stored(c) => c.duration_s(),
+            Source::Grid { grid, .. } => grid.duration_s(),
+        }
+    }
+
+    fn distance_m(&self) -> f64 {
+        match self {
+            Source::Stored(c) => c.distance_m(),
+            Source::Grid { grid, .. } => grid.distance_m(),
+        }
+    }
+
+    /// Sample `k` (k < n; a grid is walked in order, so `k` counts up by one).
+    #[inline]
+    fn sample(&mut self, k: usize) -> Sample {
+        match self {
+            Source::Stored(c) => c.sample(k),
+            Source::Grid { cursor, .. } => cursor.next_sample().unwrap_or(Sample {
+                v_mps: 0.0,
+                a_mps2: 0.0,
+                grade_rad: 0.0,
+                gear: 0,
+                phase: 0,
+                key_on: true,
+            }),
+        }
+    }
+
+    /// Back to the first sample.
+    fn rewind(&mut self) {
+        if let Source::Grid { grid, cursor } = self {
+            *cursor = grid.cursor();
+        }
+    }
+}
+
 /// One run: preallocated trace and accumulators.
 pub struct Simulation<'a> {
     plant: &'a Plant,
-    cycle: &'a SampledCycle,
+    cycle: Source<'a>,
     opts: SimOptions,
     /// Per-run constants derived from the plant.
     prep: Prep,
@@ -94,25 +177,21 @@ impl<'a> Simulation<'a> {
     /// Like [`Simulation::new`], writing into `trace`'s storage (e.g. the
     /// trace of an earlier result) instead of a fresh allocation when it is
     /// large enough.
-    pub fn with_trace(
-        plant: &'a Plant,
-        cycle: &'a SampledCycle,
-        opts: &SimOptions,
-        mut trace: Trace,
-    ) -> Simulation<'a> {
-        let machines = if plant.p0.is_some() && plant.p2.is_some() {
-            MachineColumns::Both
-        } else {
-            MachineColumns::Single { p2: plant.p0.is_none() }
-        };
-        let n = cycle
-            .n
-            .min(cycle.v_mps.len())
-            .min(cycle.a_mps2.len())
-            .min(cycle.grade_rad.len())
-            .min(cycle.gear.len())
-            .min(cycle.phase.len());
-        trace.reshape(if opts.record_trace { n } else { 0 }, machines);
+    pub fn with_trace(plant: &'a Plant, cycle: &'a SampledCycle, opts: &SimOptions, trace: Trace) -> Simulation<'a> {
+        Self::from_source(plant, Source::Stored(cycle), opts, trace)
+    }
+
+    /// A run that walks `grid` in order instead of reading a stored
+    /// resampling: O(1) memory for the cycle, bit-identical results.
+    pub fn on_grid(plant: &'a Plant, grid: Grid<'a>, opts: &SimOptions) -> Simulation<'a> {
+        let cursor = grid.cursor();
+        Self::from_source(plant, Source::Grid { grid, cursor }, opts, Trace::default())
+    }
+
+    fn from_source(plant: &'a Plant, cycle: Source<'a>, opts: &SimOptions, mut trace: Trace) -> Simulation<'a> {
+        let n = cycle.n();
+        trace.reshape(if opts.record_trace { n } else { 0 }, plant.trace_columns());
+        let phases = cycle.phases().len();
         Simulation {
             plant,
             cycle,
@@ -121,7 +200,7 @@ impl<'a> Simulation<'a> {
             state: State::initial(plant, &opts.initial),
             trace,
             flows: Flows::default(),
-            tally: Tally::new(cycle.phases.len().max(1)),
+            tally: Tally::new(phases.max(1)),
             inputs: HcuInputs::default(),
             outputs: HcuOutputs::default(),
             steps: n,
@@ -138,12 +217,24 @@ impl<'a> Simulation<'a> {
         self.tally.clear();
         self.inputs = HcuInputs::default();
         self.outputs = HcuOutputs::default();
+        self.cycle.rewind();
         self.done = 0;
     }
 
-    /// Runs every remaining step. Does not allocate.
+    /// Runs every remaining step, rows into the run's own trace when it
+    /// records one. Does not allocate.
     pub fn run(&mut self, controller: &mut dyn Controller) {
-        let dt = self.cycle.dt_s;
+        self.run_with(controller, None);
+    }
+
+    /// Runs every remaining step, each trace row handed to `sink` as it is
+    /// produced (the run's own trace is left as it is). Does not allocate.
+    pub fn run_into(&mut self, controller: &mut dyn Controller, sink: &mut dyn RowSink) {
+        self.run_with(controller, Some(sink));
+    }
+
+    fn run_with(&mut self, controller: &mut dyn Controller, mut sink: Option<&mut dyn RowSink>) {
+        let dt = self.cycle.dt_s();
         if !(dt.is_finite() && dt > 0.0) {
             // No step runs: a reused trace must not show an earlier run.
             self.trace.clear();
@@ -152,15 +243,21 @@ impl<'a> Simulation<'a> {
         let user_mode = self.opts.user_mode;
         let record = self.opts.record_trace;
         for k in self.done..self.steps {
+            let smp = self.cycle.sample(k);
+            let trace: Option<&mut dyn RowSink> = match sink.as_deref_mut() {
+                Some(s) => Some(s),
+                None if record => Some(&mut self.trace),
+                None => None,
+            };
             let io = step::StepIo {
                 st: &mut self.state,
                 inputs: &mut self.inputs,
                 outputs: &mut self.outputs,
-                trace: if record { Some(&mut self.trace) } else { None },
+                trace,
                 flows: &mut self.flows,
                 tally: &mut self.tally,
             };
-            self.plant.step(&self.prep, k, self.cycle, controller, user_mode, io);
+            self.plant.step(&self.prep, k, &smp, dt, controller, user_mode, io);
         }
         self.done = self.steps;
     }
@@ -187,7 +284,7 @@ impl<'a> Simulation<'a> {
     /// Builds the summary of the steps run.
     pub fn summary(&self) -> Summary {
         let p = self.plant;
-        let c = self.cycle;
+        let c = &self.cycle;
         let st = self.state;
         let t = &self.tally;
         let dist_km = st.s / 1000.0;
@@ -205,7 +302,7 @@ impl<'a> Simulation<'a> {
         let v0 = self.opts.initial.v_mps;
         let d_kin = 0.5 * p.body.m_eq_kg * (st.v * st.v - v0 * v0);
         let audit = EnergyAudit::from_flows(&self.flows, d_chem, -st.deficit12_j, d_kin);
-        let dur = self.steps as f64 * c.dt_s;
+        let dur = self.steps as f64 * c.dt_s();
         let mut time_share = std::collections::BTreeMap::new();
         let mut energy_by_mode = std::collections::BTreeMap::new();
         for m in Mode::ALL {
@@ -223,7 +320,7 @@ impl<'a> Simulation<'a> {
             );
         }
         let phases = c
-            .phases
+            .phases()
             .iter()
             .enumerate()
             .map(|(i, ph)| {
@@ -240,8 +337,8 @@ impl<'a> Simulation<'a> {
             .collect();
         Summary {
             vehicle: p.name.clone(),
-            cycle: c.name.clone(),
-            dt_s: c.dt_s,
+            cycle: c.name().to_string(),
+            dt_s: c.dt_s(),
             // The cycle's duration; the last sample's step runs past its end (`dur`).
             duration_s: c.duration_s(),
             distance_km: dist_km,
@@ -344,6 +441,59 @@ mod tests {
         // Standing start, the same cycle: a launch the driver cannot make.
         let from_rest = simulate(&plant, &cyc, &mut Fixed, &SimOptions::default());
         assert!(from_rest.summary.max_speed_error_kmh > 50.0);
+    }
+
+    /// The cycle's grid walked in order gives the run of the stored
+    /// resampling to the bit (summary and trace), on a bundled cycle and on
+    /// one with irregular times, grade, gears, phases and a key-off window;
+    /// streamed CSV rows are the bytes `Trace::write_csv` writes.
+    #[test]
+    fn a_run_on_the_grid_is_the_run_on_the_stored_cycle() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/vehicles/v3_p2_phev.ron");
+        let spec = crate::vehicle::parse("v3_p2_phev", &std::fs::read_to_string(path).unwrap()).unwrap();
+        let plant = Plant::from_spec(&spec, &PlantOptions::default()).unwrap();
+        let mut awkward = crate::cycle::bundled("wltc3b").unwrap();
+        awkward.grade_rad = (0..awkward.time_s.len())
+            .map(|i| 0.03 * (i as f64 * 0.01).sin())
+            .collect();
+        awkward.key_off = vec![(600.0, 700.0)];
+        for (cyc, dt) in [(crate::cycle::bundled("nedc").unwrap(), 0.1), (awkward, 0.05)] {
+            let stored = cyc.resample(dt).unwrap();
+            let r = simulate(&plant, &stored, &mut Fixed, &SimOptions::default());
+            let mut sim = Simulation::on_grid(
+                &plant,
+                crate::cycle::Grid::new(&cyc, dt).unwrap(),
+                &SimOptions::default(),
+            );
+            sim.run(&mut Fixed);
+            let g = sim.finish();
+            assert_eq!(g.summary, r.summary, "{}", cyc.name);
+            assert_eq!(bits(&g.trace), bits(&r.trace), "{}", cyc.name);
+            assert!(r.summary.energy_audit.residual_rel < 0.005);
+
+            let mut whole = Vec::new();
+            r.trace.write_csv(&mut whole).unwrap();
+            let opts = SimOptions {
+                record_trace: false,
+                ..SimOptions::default()
+            };
+            for every in [1, 7] {
+                let mut sim = Simulation::on_grid(&plant, crate::cycle::Grid::new(&cyc, dt).unwrap(), &opts);
+                let mut rows = trace::CsvRows::new(Vec::new(), plant.trace_columns(), every).unwrap();
+                sim.run_into(&mut Fixed, &mut rows);
+                let streamed = rows.finish().unwrap();
+                assert_eq!(sim.finish().summary, r.summary);
+                let want: Vec<&[u8]> = whole
+                    .split(|b| *b == b'\n')
+                    .enumerate()
+                    .filter(|(i, l)| *i == 0 || (!l.is_empty() && (i - 1) % every == 0))
+                    .map(|(_, l)| l)
+                    .collect();
+                let got: Vec<&[u8]> = streamed.split(|b| *b == b'\n').filter(|l| !l.is_empty()).collect();
+                assert_eq!(got.len(), 1 + stored.n.div_ceil(every), "every {every}");
+                assert!(got == want, "{} every {every}: streamed rows differ", cyc.name);
+            }
+        }
     }
 
     #[test]

@@ -236,6 +236,16 @@ impl Plant {
         })
     }
 
+    /// The machine columns its trace shows.
+    pub fn trace_columns(&self) -> crate::sim::trace::MachineColumns {
+        use crate::sim::trace::MachineColumns;
+        if self.p0.is_some() && self.p2.is_some() {
+            MachineColumns::Both
+        } else {
+            MachineColumns::Single { p2: self.p0.is_none() }
+        }
+    }
+
     /// Number of electric machines.
     pub fn n_machines(&self) -> usize {
         self.p0.is_some() as usize + self.p2.is_some() as usize

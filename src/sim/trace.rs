@@ -210,47 +210,14 @@ impl Trace {
 
     /// Header names in output order.
     pub fn header(&self) -> Vec<&'static str> {
-        let mut h = Vec::with_capacity(col::N);
-        for (i, n) in NAMES.iter().enumerate() {
-            match (self.machines, i) {
-                (MachineColumns::Single { .. }, col::P0_TORQUE_NM) => h.push("motor_torque_nm"),
-                (MachineColumns::Single { .. }, col::P2_TORQUE_NM) => {}
-                _ => h.push(n),
-            }
-        }
-        h
+        header(self.machines)
     }
 
     /// Write CSV (header + one row per step).
     pub fn write_csv<W: Write>(&self, w: &mut W) -> io::Result<()> {
-        writeln!(w, "{}", self.header().join(","))?;
-        let single_src = match self.machines {
-            MachineColumns::Single { p2 } => Some(if p2 { col::P2_TORQUE_NM } else { col::P0_TORQUE_NM }),
-            MachineColumns::Both => None,
-        };
+        write_header(w, self.machines)?;
         for k in 0..self.n {
-            for i in 0..col::N {
-                let c = match (single_src, i) {
-                    (Some(src), col::P0_TORQUE_NM) => src,
-                    (Some(_), col::P2_TORQUE_NM) => continue,
-                    _ => i,
-                };
-                if i > 0 {
-                    w.write_all(b",")?;
-                }
-                if c == col::MODE {
-                    w.write_all(self.mode_at(k).name().as_bytes())?;
-                } else {
-                    let x = self.data[c * self.n + k];
-                    // Shortest round-trip representation; integers without ".0".
-                    if x == x.trunc() && x.abs() < 1e15 {
-                        write!(w, "{}", x as i64)?;
-                    } else {
-                        write!(w, "{x}")?;
-                    }
-                }
-            }
-            w.write_all(b"\n")?;
+            write_row(w, self.machines, |c| self.data[c * self.n + k])?;
         }
         Ok(())
     }
@@ -265,5 +232,128 @@ impl Trace {
             }
         }
         None
+    }
+}
+
+/// Header names in output order for a vehicle's machines.
+pub fn header(machines: MachineColumns) -> Vec<&'static str> {
+    let mut h = Vec::with_capacity(col::N);
+    for (i, n) in NAMES.iter().enumerate() {
+        match (machines, i) {
+            (MachineColumns::Single { .. }, col::P0_TORQUE_NM) => h.push("motor_torque_nm"),
+            (MachineColumns::Single { .. }, col::P2_TORQUE_NM) => {}
+            _ => h.push(n),
+        }
+    }
+    h
+}
+
+/// The CSV header line.
+fn write_header<W: Write>(w: &mut W, machines: MachineColumns) -> io::Result<()> {
+    writeln!(w, "{}", header(machines).join(","))
+}
+
+/// One CSV line; `value(c)` is column `c` of the row.
+fn write_row<W: Write>(w: &mut W, machines: MachineColumns, value: impl Fn(usize) -> f64) -> io::Result<()> {
+    let single_src = match machines {
+        MachineColumns::Single { p2 } => Some(if p2 { col::P2_TORQUE_NM } else { col::P0_TORQUE_NM }),
+        MachineColumns::Both => None,
+    };
+    for i in 0..col::N {
+        let c = match (single_src, i) {
+            (Some(src), col::P0_TORQUE_NM) => src,
+            (Some(_), col::P2_TORQUE_NM) => continue,
+            _ => i,
+        };
+        if i > 0 {
+            w.write_all(b",")?;
+        }
+        let x = value(c);
+        if c == col::MODE {
+            w.write_all(Mode::from_code(x).unwrap_or_default().name().as_bytes())?;
+        } else if x == x.trunc() && x.abs() < 1e15 {
+            // Shortest round-trip representation; integers without ".0".
+            write!(w, "{}", x as i64)?;
+        } else {
+            write!(w, "{x}")?;
+        }
+    }
+    w.write_all(b"\n")
+}
+
+/// Where a run's trace rows go as they are produced: the in-memory
+/// [`Trace`], or [`CsvRows`], which streams them to a writer.
+pub trait RowSink {
+    /// Row `k`; rows arrive in order, once each.
+    fn row(&mut self, k: usize, row: &Row);
+}
+
+impl RowSink for Trace {
+    #[inline]
+    fn row(&mut self, k: usize, row: &Row) {
+        self.set_row(k, row);
+    }
+}
+
+/// No sink: rows are dropped.
+impl<S: RowSink> RowSink for Option<S> {
+    #[inline]
+    fn row(&mut self, k: usize, row: &Row) {
+        if let Some(s) = self {
+            s.row(k, row);
+        }
+    }
+}
+
+/// Both sinks get every row (e.g. a CSV file and a trace kept for a plot).
+impl<A: RowSink, B: RowSink> RowSink for (A, B) {
+    #[inline]
+    fn row(&mut self, k: usize, row: &Row) {
+        self.0.row(k, row);
+        self.1.row(k, row);
+    }
+}
+
+/// Streams trace rows as CSV, byte for byte what [`Trace::write_csv`]
+/// writes for the same run, so a run's memory does not grow with its trace.
+/// With `every` > 1 only every `every`-th row (from the first) is written.
+pub struct CsvRows<W: Write> {
+    w: W,
+    machines: MachineColumns,
+    every: usize,
+    /// The first write error; nothing more is written after it.
+    error: Option<io::Error>,
+}
+
+impl<W: Write> CsvRows<W> {
+    /// Writes the header line.
+    pub fn new(mut w: W, machines: MachineColumns, every: usize) -> io::Result<CsvRows<W>> {
+        write_header(&mut w, machines)?;
+        Ok(CsvRows {
+            w,
+            machines,
+            every: every.max(1),
+            error: None,
+        })
+    }
+
+    /// Flushes; the first error of any row write, if one failed.
+    pub fn finish(mut self) -> io::Result<W> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.w.flush()?;
+        Ok(self.w)
+    }
+}
+
+impl<W: Write> RowSink for CsvRows<W> {
+    fn row(&mut self, k: usize, row: &Row) {
+        if self.error.is_some() || !k.is_multiple_of(self.every) {
+            return;
+        }
+        if let Err(e) = write_row(&mut self.w, self.machines, |c| row[c]) {
+            self.error = Some(e);
+        }
     }
 }

@@ -33,8 +33,8 @@ pub use tally::Tally;
 
 use super::audit::Flows;
 use super::plant::Plant;
-use super::trace::Trace;
-use crate::cycle::SampledCycle;
+use super::trace::RowSink;
+use crate::cycle::Sample;
 use crate::hcu::{Controller, HcuInputs, HcuOutputs};
 use evaluate::Ctx;
 use limiters::Scaled;
@@ -46,26 +46,29 @@ pub(crate) struct StepIo<'a> {
     pub st: &'a mut State,
     pub inputs: &'a mut HcuInputs,
     pub outputs: &'a mut HcuOutputs,
-    /// `None`: the run keeps no trace (`SimOptions::record_trace`).
-    pub trace: Option<&'a mut Trace>,
+    /// Where the trace row goes; `None`: the run keeps no trace.
+    pub trace: Option<&'a mut dyn RowSink>,
     pub flows: &'a mut Flows,
     pub tally: &'a mut Tally,
 }
 
 impl Plant {
-    /// Run step `k` of `cyc`: writes trace row `k` and accumulates flows.
+    /// Run step `k` (the cycle's sample `smp`, step `dt`): writes trace row
+    /// `k` and accumulates flows.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn step(
         &self,
         pre: &Prep,
         k: usize,
-        cyc: &SampledCycle,
+        smp: &Sample,
+        dt: f64,
         ctrl: &mut dyn Controller,
         user_mode: f64,
         io: StepIo<'_>,
     ) {
         let st = io.st;
         // 1. Cycle sample and gear; 2. limits at the present speeds.
-        let s = self.start_of_step(pre, st, cyc, k);
+        let s = self.start_of_step(pre, st, smp, dt);
         let lim = self.limits(pre, st, &s);
         // 3. Driver; 4. HCU (the key off of a soak keeps the engine off).
         let drv = self.drive(st, &s);
@@ -124,7 +127,7 @@ impl Plant {
         let bp = self.commit(pre, st, &out);
         // Flows, tallies and the trace row.
         self.record_flows(io.flows, &out, &bp);
-        out.tally(io.tally, &bp, cyc.phase[k]);
+        out.tally(io.tally, &bp, smp.phase);
         if let Some(trace) = io.trace {
             self.record_row(pre, k, st, &out, &bp, trace);
         }

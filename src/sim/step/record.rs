@@ -14,7 +14,7 @@ use crate::hcu::HcuOutputs;
 use crate::physics::battery::BatteryPoint;
 use crate::physics::RPM;
 use crate::sim::plant::Plant;
-use crate::sim::trace::{col, Row, Trace};
+use crate::sim::trace::{col, Row, RowSink};
 
 /// Everything a step decided, once the limiters and effects are through.
 pub(super) struct Outcome<'a> {
@@ -69,7 +69,7 @@ impl Plant {
         st: &State,
         out: &Outcome<'_>,
         bp: &BatteryPoint,
-        trace: &mut Trace,
+        trace: &mut dyn RowSink,
     ) {
         let (s, ev, o, d) = (out.s, out.ev, out.o, &out.drv.d);
         let eng_mode = out.eng.mode;
@@ -130,6 +130,6 @@ impl Plant {
         row[col::ENGINE_REQ_TORQUE_NM] = fin(o.engine_torque_req_nm);
         row[col::P0_REQ_TORQUE_NM] = fin(o.p0_torque_req_nm);
         row[col::P2_REQ_TORQUE_NM] = fin(o.p2_torque_req_nm);
-        trace.set_row(k, &row);
+        trace.row(k, &row);
     }
 }

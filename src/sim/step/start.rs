@@ -2,7 +2,7 @@
 
 use super::prep::Prep;
 use super::state::State;
-use crate::cycle::SampledCycle;
+use crate::cycle::Sample;
 use crate::sim::plant::Plant;
 
 /// The start of a step: the cycle sample, the gear and the shaft speeds.
@@ -27,12 +27,11 @@ pub(super) struct Start {
 }
 
 impl Plant {
-    /// Read the cycle at `k` and choose the gear (shift rule on the last step's pedal).
+    /// Take the cycle's sample and choose the gear (shift rule on the last step's pedal).
     #[inline(always)]
-    pub(super) fn start_of_step(&self, pre: &Prep, st: &mut State, cyc: &SampledCycle, k: usize) -> Start {
-        let dt = cyc.dt_s;
+    pub(super) fn start_of_step(&self, pre: &Prep, st: &mut State, smp: &Sample, dt: f64) -> Start {
         let v = st.v;
-        let grade = cyc.grade_rad[k];
+        let grade = smp.grade_rad;
         let w_wheel = v / self.body.wheel_radius_m;
         // (sin, cos) of ±0 is (±0, 1): skip libm on the flat.
         let grade_sc = if grade == 0.0 { (grade, 1.0) } else { grade.sin_cos() };
@@ -49,7 +48,7 @@ impl Plant {
             st.pedal,
             load_wheel_nm,
             st.kickdown,
-            cyc.gear[k],
+            smp.gear,
             dt,
             pre.shift_shared,
         );
@@ -60,10 +59,10 @@ impl Plant {
         Start {
             dt,
             v,
-            v_req: cyc.v_mps[k],
-            a_req: cyc.a_mps2[k],
+            v_req: smp.v_mps,
+            a_req: smp.a_mps2,
             grade,
-            key_on: cyc.key_on.get(k).copied().unwrap_or(true),
+            key_on: smp.key_on,
             grade_sc,
             gear,
             ratio,
