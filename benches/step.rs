@@ -1,5 +1,6 @@
 //! One `Vm::step` of each bundled strategy on recorded inputs, and the V3
 //! logic written by hand in Rust for comparison (target: VM within 2×).
+//! With `--features jit` each strategy also runs as native code.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use emsc::diag::SourceFile;
@@ -216,6 +217,20 @@ fn bench(c: &mut Criterion) {
                 black_box(out.p2_torque_req_nm)
             })
         });
+        // The same chunk as native code (`cargo bench --features jit`).
+        #[cfg(feature = "jit")]
+        {
+            let mut vm = compiled.native_vm().expect("native code builds");
+            g.bench_function(BenchmarkId::new("native", &name), |b| {
+                b.iter(|| {
+                    vm.reset();
+                    for i in &inputs {
+                        vm.step(black_box(i), &mut out);
+                    }
+                    black_box(out.p2_torque_req_nm)
+                })
+            });
+        }
     }
     let mut hand = HandV3::new();
     let mut out = HcuOutputs::default();

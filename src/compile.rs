@@ -74,6 +74,12 @@ impl Compiled {
         // emit output always verifies; a failure here is a compiler bug caught in `compile`.
         vm::Vm::new(self.chunk.clone()).unwrap_or_else(|e| unreachable!("verified chunk failed to verify: {e}"))
     }
+
+    /// The VM running the strategy as native code (feature `jit`).
+    #[cfg(feature = "jit")]
+    pub fn native_vm(&self) -> Result<vm::Vm, vm::NativeError> {
+        self.vm().with_native()
+    }
 }
 
 fn sema_opts<'a>(input: &CompileInput<'a>) -> sema::Options<'a> {

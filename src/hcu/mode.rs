@@ -54,10 +54,12 @@ impl Mode {
 
     /// Decode the VM's slot value; anything that is not an exact code is `None`.
     pub fn from_code(x: f64) -> Option<Mode> {
-        if x.is_finite() && x >= 0.0 && x.fract() == 0.0 && (x as usize) < Mode::ALL.len() {
-            Some(Mode::ALL[x as usize])
-        } else {
-            None
+        // `as` saturates (NaN to 0), so only an exact code converts back to
+        // itself; no `fract` (a libm call on the per-step path).
+        let i = x as usize;
+        match Mode::ALL.get(i) {
+            Some(m) if i as f64 == x => Some(*m),
+            _ => None,
         }
     }
 }

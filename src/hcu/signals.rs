@@ -20,12 +20,25 @@ pub enum SignalKind {
 pub trait Slot: Copy {
     /// `None` for numbers (their dimension comes from the entry).
     const KIND: Option<SignalKind>;
+    /// How the field is stored, for code that reads it in place.
+    const REPR: FieldRepr;
     fn to_slot(self) -> f64;
     fn from_slot(x: f64) -> Self;
 }
 
+/// How an input field is stored in [`HcuInputs`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FieldRepr {
+    F64,
+    /// One byte, 0 or 1.
+    Bool,
+    /// Read it through [`InputSignal::read`].
+    Other,
+}
+
 impl Slot for f64 {
     const KIND: Option<SignalKind> = None;
+    const REPR: FieldRepr = FieldRepr::F64;
     #[inline]
     fn to_slot(self) -> f64 {
         self
@@ -38,6 +51,7 @@ impl Slot for f64 {
 
 impl Slot for bool {
     const KIND: Option<SignalKind> = Some(SignalKind::Bool);
+    const REPR: FieldRepr = FieldRepr::Bool;
     #[inline]
     fn to_slot(self) -> f64 {
         if self {
@@ -54,6 +68,7 @@ impl Slot for bool {
 
 impl Slot for Mode {
     const KIND: Option<SignalKind> = Some(SignalKind::Mode);
+    const REPR: FieldRepr = FieldRepr::Other;
     #[inline]
     fn to_slot(self) -> f64 {
         self as u8 as f64
@@ -104,6 +119,9 @@ pub struct InputSignal {
     pub dim_name: &'static str,
     pub doc: &'static str,
     pub read: fn(&HcuInputs) -> f64,
+    /// Byte offset of the field in [`HcuInputs`] and its storage.
+    pub offset: usize,
+    pub repr: FieldRepr,
 }
 
 /// An actuator request a strategy may declare as `output`.
@@ -132,6 +150,8 @@ macro_rules! inputs {
                 dim_name: dim_name!($($dim)?),
                 doc: $doc,
                 read: |i| Slot::to_slot(i.$field),
+                offset: std::mem::offset_of!(HcuInputs, $field),
+                repr: <$ty as Slot>::REPR,
             }, )*
         ];
     };

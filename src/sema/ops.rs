@@ -19,14 +19,26 @@ pub fn not(x: f64) -> f64 {
     b2f(x == 0.0)
 }
 
+/// `f64::min` with its unspecified cases fixed (so that the native code of
+/// `vm::native` can compute exactly the same): NaN in `a` gives `b`, and
+/// `b` only when strictly smaller, so a tie (`0.0` against `-0.0`) keeps `a`.
 #[inline(always)]
 pub fn min(a: f64, b: f64) -> f64 {
-    a.min(b)
+    if b < a || a.is_nan() {
+        b
+    } else {
+        a
+    }
 }
 
+/// As [`min`]: NaN in `a` gives `b`, a tie keeps `a`.
 #[inline(always)]
 pub fn max(a: f64, b: f64) -> f64 {
-    a.max(b)
+    if b > a || a.is_nan() {
+        b
+    } else {
+        a
+    }
 }
 
 #[inline(always)]

@@ -3,6 +3,11 @@
 //! non-finite output is a [`VmFault`]: the output falls back to its default
 //! and the fault is counted with the pc that produced it.
 
+#[cfg(feature = "jit")]
+mod native;
+#[cfg(feature = "jit")]
+pub use native::NativeError;
+
 use crate::bytecode::op::Op;
 use crate::bytecode::verify::{verify, VerifyError};
 use crate::bytecode::Chunk;
@@ -38,6 +43,9 @@ pub struct Vm {
     faults: u64,
     last_fault: Option<VmFault>,
     clamped: u64,
+    /// Machine code of the chunk, when built with [`Vm::with_native`].
+    #[cfg(feature = "jit")]
+    native: Option<native::Native>,
 }
 
 impl Vm {
@@ -62,7 +70,25 @@ impl Vm {
             faults: 0,
             last_fault: None,
             clamped: 0,
+            #[cfg(feature = "jit")]
+            native: None,
         })
+    }
+
+    /// The same VM running the chunk as native code (feature `jit`); the
+    /// interpreter stays the default and the reference.
+    #[cfg(feature = "jit")]
+    pub fn with_native(mut self) -> Result<Vm, NativeError> {
+        self.native = Some(native::Native::compile(&self.chunk)?);
+        Ok(self)
+    }
+
+    /// Whether steps run as native code.
+    pub fn is_native(&self) -> bool {
+        #[cfg(feature = "jit")]
+        return self.native.is_some();
+        #[cfg(not(feature = "jit"))]
+        false
     }
 
     pub fn chunk(&self) -> &Chunk {
@@ -100,6 +126,20 @@ impl Vm {
     /// Run one step: latch inputs, execute, return raw output slot values via `out`.
     #[inline]
     pub fn run(&mut self, inputs: &HcuInputs) {
+        #[cfg(feature = "jit")]
+        if let Some(n) = &self.native {
+            // SAFETY: the slot file is the chunk's (n_slots long, from
+            // slot_init) and `self.chunk`, whose tables the code reads, is
+            // the chunk it was built from, owned here and never changed.
+            let clamped = unsafe { n.run(self.slots.as_mut_ptr(), inputs) };
+            if clamped != 0 {
+                self.clamped += u64::from(clamped.count_ones());
+                self.last_fault = Some(VmFault::InputClamped {
+                    input: 63 - clamped.leading_zeros() as usize,
+                });
+            }
+            return;
+        }
         let s = &mut self.slots[..];
         for (i, b) in self.readers.iter().enumerate() {
             let x = (b.read)(inputs);

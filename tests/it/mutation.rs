@@ -256,6 +256,30 @@ fn run_one(text: &str, dt: f64, rng: &mut Rng) -> Result<bool, String> {
                 }
             }))
             .map_err(|e| format!("VM panicked: {}", panic_text(&e)))?;
+            // Every tenth mutant also runs as native code, bit for bit the interpreter.
+            #[cfg(feature = "jit")]
+            if rng.below(10) == 0 {
+                let mut vm = c.vm();
+                let mut native = c.native_vm().map_err(|e| e.to_string())?;
+                for (k, x) in inputs.iter().enumerate() {
+                    vm.run(x);
+                    native.run(x);
+                    // The outputs and the state carried between steps.
+                    let differ = vm
+                        .slots()
+                        .iter()
+                        .zip(native.slots())
+                        .zip(&c.chunk.slot_kinds)
+                        .any(|((a, b), k)| crate::common::carried(*k) && a.to_bits() != b.to_bits())
+                        || vm
+                            .output_values()
+                            .zip(native.output_values())
+                            .any(|(a, b)| a.to_bits() != b.to_bits());
+                    if differ || vm.clamped_inputs() != native.clamped_inputs() || vm.faults() != native.faults() {
+                        return Err(format!("native code differs from the interpreter at step {k}"));
+                    }
+                }
+            }
             Ok(true)
         }
     }

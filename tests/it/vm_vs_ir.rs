@@ -43,6 +43,8 @@ fn vm_matches_interpreter_bit_for_bit() {
             ),
         };
         for seed in 0..8u64 {
+            #[cfg(feature = "jit")]
+            let mut native = compiled.native_vm().expect("native code builds");
             let mut vm = compiled.vm();
             let mut it = Interp::new(&compiled.ir);
             for (k, inp) in trace(seed, 3000).iter().enumerate() {
@@ -51,6 +53,31 @@ fn vm_matches_interpreter_bit_for_bit() {
                 let got: Vec<f64> = vm.output_values().collect();
                 let same = want.iter().zip(&got).all(|(a, b)| a.to_bits() == b.to_bits());
                 assert!(same, "{} seed {seed} step {k}: IR {want:?} VM {got:?}", src.name);
+                #[cfg(feature = "jit")]
+                {
+                    // The outputs and the state carried between steps (signals,
+                    // locals and temporaries stay in registers).
+                    native.run(inp);
+                    assert!(native.is_native());
+                    let kinds = &compiled.chunk.slot_kinds;
+                    let bits = |v: &[f64]| {
+                        v.iter()
+                            .zip(kinds)
+                            .filter(|(_, k)| common::carried(**k))
+                            .map(|(x, _)| x.to_bits())
+                            .collect::<Vec<_>>()
+                    };
+                    let outs = |vm: &emsc::vm::Vm| vm.output_values().map(f64::to_bits).collect::<Vec<_>>();
+                    assert_eq!(outs(&native), outs(&vm), "{} seed {seed} step {k}: outputs", src.name);
+                    assert_eq!(
+                        bits(native.slots()),
+                        bits(vm.slots()),
+                        "{} seed {seed} step {k}: native code and interpreter differ",
+                        src.name
+                    );
+                    assert_eq!(native.clamped_inputs(), vm.clamped_inputs());
+                    assert_eq!(native.faults(), vm.faults());
+                }
                 // Every named slot too (the VM has temporaries above them).
                 for (i, s) in compiled.ir.slots.iter().enumerate() {
                     assert_eq!(

@@ -57,3 +57,13 @@ pub fn run(stem: &str, cyc: &str, dt: f64) -> SimResult {
     let mut ctrl = TestController::for_plant(&p);
     simulate(&p, &c, &mut ctrl, &SimOptions::default())
 }
+
+/// Slots native code keeps in the slot file like the interpreter (besides
+/// the outputs): the machines' states and timers. The rest of the state it
+/// carries between steps only as far as the next step reads it, which the
+/// outputs of every step check.
+#[allow(dead_code)]
+pub fn carried(k: emsc::lower::ir::SlotKind) -> bool {
+    use emsc::lower::ir::SlotKind::*;
+    matches!(k, StateReg | Timer | Output)
+}
