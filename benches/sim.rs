@@ -99,5 +99,36 @@ fn bench_ems(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, bench_ems);
+/// As `emsc run` runs now: the cycle's grid walked in order, no trace kept,
+/// the interpreter; with `--features jit` also the native code.
+fn bench_run(c: &mut Criterion) {
+    let cycle = emsc::cycle::bundled("wltc3b").unwrap();
+    let grid = emsc::cycle::Grid::new(&cycle, 0.1).unwrap();
+    let opts = emsc::sim::SimOptions {
+        record_trace: false,
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("wltc3b_dt0.1_run");
+    g.throughput(Throughput::Elements(grid.n as u64));
+    for stem in STEMS {
+        let s = setup(stem);
+        #[allow(unused_mut)] // pushed to with the feature jit
+        let mut engines: Vec<(&str, emsc::vm::Vm)> = vec![("interp", s.controller())];
+        #[cfg(feature = "jit")]
+        engines.push(("native", s.compiled.native_vm().unwrap()));
+        for (engine, mut vm) in engines {
+            g.bench_function(format!("{stem}/{engine}"), |b| {
+                b.iter(|| {
+                    vm.reset();
+                    let mut sim = emsc::sim::Simulation::on_grid(&s.plant, grid.clone(), &opts);
+                    sim.run(&mut vm);
+                    std::hint::black_box(sim.summary().fuel_g)
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_ems, bench_run);
 criterion_main!(benches);
