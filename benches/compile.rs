@@ -36,6 +36,7 @@ fn bench(c: &mut Criterion) {
                     vehicle: None,
                     dt_s: 0.1,
                     pedantic: false,
+                    tunable: &[],
                 })
             })
         });
@@ -46,6 +47,7 @@ fn bench(c: &mut Criterion) {
                     vehicle: None,
                     dt_s: 0.1,
                     pedantic: false,
+                    tunable: &[],
                 })
                 .map(|c| c.chunk.code.len())
             })

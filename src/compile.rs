@@ -3,6 +3,8 @@
 //! `docs/compiler.md`). The top of the language layers: it knows the vehicle
 //! only through [`VehicleContext`] (calibration, actuators, architecture).
 
+mod tunable;
+
 use crate::diag::Code;
 use crate::diag::{self, Diagnostic, Severity, SourceFile};
 use crate::hcu::{Actuator, Architecture, Calibration};
@@ -27,6 +29,9 @@ pub struct CompileInput<'a> {
     pub dt_s: f64,
     /// Also run the pedantic lints (`EMS3xx`, `emsc check --pedantic`).
     pub pedantic: bool,
+    /// Params kept as slots whose value is set before a run
+    /// ([`Compiled::param_slot`], `Vm::set_param`) instead of folded in.
+    pub tunable: &'a [String],
 }
 
 impl<'a> CompileInput<'a> {
@@ -37,7 +42,13 @@ impl<'a> CompileInput<'a> {
             vehicle,
             dt_s,
             pedantic: false,
+            tunable: &[],
         }
+    }
+
+    /// The same unit with `tunable` params kept as slots.
+    pub fn with_tunable(self, tunable: &'a [String]) -> Self {
+        CompileInput { tunable, ..self }
     }
 
     /// The same unit with the pedantic lints switched on or off.
@@ -73,6 +84,12 @@ impl Compiled {
     pub fn vm(&self) -> vm::Vm {
         // emit output always verifies; a failure here is a compiler bug caught in `compile`.
         vm::Vm::new(self.chunk.clone()).unwrap_or_else(|e| unreachable!("verified chunk failed to verify: {e}"))
+    }
+
+    /// The slot of a tunable param (compiled with it in `CompileInput::tunable`).
+    pub fn param_slot(&self, name: &str) -> Option<usize> {
+        (0..self.chunk.n_slots())
+            .find(|&i| self.chunk.slot_kinds[i] == lower::ir::SlotKind::Param && self.chunk.slot_names[i] == name)
     }
 
     /// The VM running the strategy as native code (feature `jit`).
@@ -230,7 +247,18 @@ pub fn compile(input: &CompileInput<'_>) -> Result<Compiled, Vec<Diagnostic>> {
         )]);
     };
     let program = analysis.program;
-    let ir = lower::lower::lower(&program);
+    if let Some(n) = input
+        .tunable
+        .iter()
+        .find(|n| !program.params.iter().any(|p| &p.name == *n))
+    {
+        return Err(vec![Diagnostic::error(
+            Code::UnknownName,
+            format!("`{n}` is not a param of {}", input.strategy.name),
+        )]);
+    }
+    let tunable: Vec<bool> = program.params.iter().map(|p| input.tunable.contains(&p.name)).collect();
+    let ir = lower::lower::lower_tunable(&program, &tunable);
     let chunk = match bytecode::emit::emit(&ir) {
         Ok(c) => c,
         Err(e) => {

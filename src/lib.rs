@@ -23,6 +23,7 @@ pub mod schema;
 pub mod sema;
 pub mod setup;
 pub mod sim;
+pub mod sweep;
 pub mod syntax;
 pub mod units;
 pub mod vehicle;

@@ -46,6 +46,11 @@ enum Command {
         after_help = "Exit status: 0 identified (or replayed); 1 an error (nothing marked `fit`, a missing channel, a file that cannot be used); 2 the command line was rejected."
     )]
     Identify(cli::identify::IdentifyArgs),
+    /// Run many cases (vehicles × cycles × modes × SOC × params) in parallel.
+    #[command(
+        after_help = "Exit status: 0 every case ran (a failed case is recorded in its row, not an error); 1 an error stopped the sweep before or while it ran (a spec, vehicle, strategy or cycle that cannot be used, an output folder of another sweep, shards that do not add up); 2 the command line was rejected. docs/sweep.md describes the spec and the outputs."
+    )]
+    Sweep(cli::sweep::SweepArgs),
     /// Write a vehicle file's generated maps, or check a vehicle file.
     #[command(
         after_help = "Exit status: 0 done or clean; 1 `maps --check` found generated blocks out of date; 2 an error (the file does not parse or validate, or the command line was rejected)."
@@ -77,5 +82,6 @@ fn main() -> ExitCode {
         Command::Gap(a) => cli::gap::main(a),
         Command::Identify(a) => cli::identify::main(a),
         Command::Vehicle(a) => cli::vehicle::main(a),
+        Command::Sweep(a) => cli::sweep::main(a),
     }
 }

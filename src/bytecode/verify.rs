@@ -59,7 +59,7 @@ pub fn verify(c: &Chunk) -> Result<(), VerifyError> {
         }
         if let Some(d) = op.dst() {
             let kind = c.slot_kinds[d as usize];
-            if matches!(kind, SlotKind::Const | SlotKind::Input) {
+            if matches!(kind, SlotKind::Const | SlotKind::Input | SlotKind::Param) {
                 return Err(VerifyError::WritesReadOnly {
                     pc,
                     slot: d as usize,

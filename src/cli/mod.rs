@@ -6,6 +6,7 @@ pub mod gap;
 pub mod identify;
 pub mod run;
 pub mod strategy;
+pub mod sweep;
 pub mod vehicle;
 
 /// `--dt` within the range the model is tested over (the same for every command).

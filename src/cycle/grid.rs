@@ -90,6 +90,7 @@ impl<'a> Grid<'a> {
             j: 0,
             p: 0,
             next: None,
+            distance_m: 0.0,
         };
         c.next = Some(c.point(0));
         c
@@ -99,15 +100,8 @@ impl<'a> Grid<'a> {
     /// sum, in the same order, as [`super::SampledCycle::distance_m`]).
     pub fn distance_m(&self) -> f64 {
         let mut cur = self.cursor();
-        let mut d = 0.0;
-        let mut v0 = None;
-        while let Some(s) = cur.next_sample() {
-            if let Some(v0) = v0 {
-                d += 0.5 * (v0 + s.v_mps) * self.dt_s;
-            }
-            v0 = Some(s.v_mps);
-        }
-        d
+        while cur.next_sample().is_some() {}
+        cur.distance_m
     }
 
     /// Every prescribed gear on the grid exists on a gearbox of `gears` gears
@@ -152,6 +146,8 @@ pub struct GridCursor<'a> {
     p: usize,
     /// The point at `k` (computed one ahead for the acceleration).
     next: Option<Point>,
+    /// Trapezoidal distance over the samples handed out so far, m.
+    distance_m: f64,
 }
 
 impl GridCursor<'_> {
@@ -164,6 +160,8 @@ impl GridCursor<'_> {
         let a = if k + 1 < n {
             let nx = self.point(k + 1);
             self.next = Some(nx);
+            // Summed in sample order, as `SampledCycle::distance_m`.
+            self.distance_m += 0.5 * (cur.v + nx.v) * self.grid.dt_s;
             (nx.v - cur.v) / self.grid.dt_s
         } else {
             self.next = None;
@@ -178,6 +176,11 @@ impl GridCursor<'_> {
             phase: cur.phase,
             key_on: cur.key_on,
         })
+    }
+
+    /// The grid's distance once every sample has been handed out (`None` before).
+    pub fn walked_distance_m(&self) -> Option<f64> {
+        self.next.is_none().then_some(self.distance_m)
     }
 
     /// Grid point `k` (k ≥ the last point computed: the indices only advance).

@@ -30,6 +30,9 @@ pub enum SlotKind {
     Prev,
     First,
     Temp,
+    /// A strategy param kept as a slot (`CompileInput::tunable`): its value
+    /// is set before a run instead of being folded into the code.
+    Param,
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -20,6 +20,8 @@ struct Layout {
     latches: Vec<Slot>,
     prevs: Vec<Slot>,
     first: Slot,
+    /// Per param: its slot when it is tunable, else `None` (folded as a constant).
+    params: Vec<Option<Slot>>,
 }
 
 impl Layout {
@@ -40,7 +42,13 @@ fn init_of(e: Option<&HExpr>, p: &Program) -> f64 {
 /// Lower an analysed program to the flat IR: slots, the per-step body in
 /// schedule order, and the bindings to tables, plant signals and actuators.
 pub fn lower(p: &Program) -> Ir {
-    let l = layout(p);
+    lower_tunable(p, &[])
+}
+
+/// [`lower`] with the params `tunable[i]` kept as slots (`SlotKind::Param`,
+/// named like the param) instead of constants.
+pub fn lower_tunable(p: &Program, tunable: &[bool]) -> Ir {
+    let l = layout(p, tunable);
     let body = step_body(p, &l);
     let tables = p
         .tables
@@ -105,7 +113,7 @@ pub fn lower(p: &Program) -> Ir {
 
 /// One slot per input, signal, output, machine local, mem, state register
 /// and timer, and per `held`, `latch` and `prev`, with its initial value.
-fn layout(p: &Program) -> Layout {
+fn layout(p: &Program, tunable: &[bool]) -> Layout {
     let mut l = Layout {
         slots: Vec::new(),
         inputs: Vec::new(),
@@ -120,6 +128,7 @@ fn layout(p: &Program) -> Layout {
         latches: Vec::new(),
         prevs: Vec::new(),
         first: Slot(0),
+        params: Vec::new(),
     };
     for i in &p.inputs {
         let s = l.add(i.name.clone(), SlotKind::Input, 0.0);
@@ -177,6 +186,14 @@ fn layout(p: &Program) -> Layout {
         l.prevs.push(s);
     }
     l.first = l.add("first_step".into(), SlotKind::First, 1.0);
+    for (i, q) in p.params.iter().enumerate() {
+        let s = tunable
+            .get(i)
+            .copied()
+            .unwrap_or(false)
+            .then(|| l.add(q.name.clone(), SlotKind::Param, q.value));
+        l.params.push(s);
+    }
     l
 }
 
@@ -307,7 +324,10 @@ impl Cx<'_> {
         match &e.kind {
             HKind::Const(x) => Expr::Const(*x),
             HKind::Input(i) => Expr::Slot(self.l.inputs[i.ix()]),
-            HKind::Param(i) => Expr::Const(self.p.params[i.ix()].value),
+            HKind::Param(i) => match self.l.params.get(i.ix()).copied().flatten() {
+                Some(s) => Expr::Slot(s),
+                None => Expr::Const(self.p.params[i.ix()].value),
+            },
             HKind::Signal(i) => Expr::Slot(self.l.signals[i.ix()]),
             HKind::Output(i) => Expr::Slot(self.l.outputs[i.ix()]),
             HKind::Local(m, k) => Expr::Slot(self.l.locals[m.ix()][*k as usize]),

@@ -122,7 +122,8 @@ impl Source<'_> {
     fn distance_m(&self) -> f64 {
         match self {
             Source::Stored(c) => c.distance_m(),
-            Source::Grid { grid, .. } => grid.distance_m(),
+            // The walk has summed it; a run stopped early walks the grid again.
+            Source::Grid { grid, cursor } => cursor.walked_distance_m().unwrap_or_else(|| grid.distance_m()),
         }
     }
 

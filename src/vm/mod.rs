@@ -116,6 +116,17 @@ impl Vm {
         self.clamped = 0;
     }
 
+    /// Sets a tunable param's slot (`SlotKind::Param`) to `si`, for this and
+    /// every later run (its reset value too). `Err` for any other slot.
+    pub fn set_param(&mut self, slot: usize, si: f64) -> Result<(), String> {
+        if self.chunk.slot_kinds.get(slot) != Some(&crate::lower::ir::SlotKind::Param) {
+            return Err(format!("slot {slot} is not a tunable param"));
+        }
+        self.chunk.slot_init[slot] = si;
+        self.slots[slot] = si;
+        Ok(())
+    }
+
     /// Current state name of machine `m`.
     pub fn state_of(&self, m: usize) -> Option<&str> {
         let (_, reg, states) = self.chunk.machines.get(m)?;

@@ -9,6 +9,7 @@ fn style_example_compiles_and_runs() {
         vehicle: None,
         dt_s: 0.1,
         pedantic: false,
+        tunable: &[],
     };
     let c = match emsc::compile(&input) {
         Ok(c) => c,

@@ -38,6 +38,8 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "compile", "vm", "sim", "vehicle", "cycle", "physics", "diag", "units", "hcu",
         ],
     ),
+    // Sweeps: many setups and runs from one spec.
+    ("sweep", &["setup", "compile", "vm", "sim", "cycle", "diag", "hcu"]),
     // Measured runs: column maps and the import of logs.
     ("measured", &["mdf4", "cycle", "units"]),
     // The reports' shared plot helpers, and the run report.

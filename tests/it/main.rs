@@ -38,6 +38,7 @@ mod sim_dt;
 mod sim_nan;
 mod strategies_clean;
 mod strategy_is_data;
+mod sweep;
 mod trace_snapshots;
 mod vehicles;
 mod vm_vs_ir;

@@ -1,0 +1,166 @@
+//! The sweep file (`SPEC.ron`): what to run, as lists and grids, expanded
+//! into cases in one fixed order.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// `emsc sweep SPEC.ron`. Paths are relative to the spec file.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// Vehicle files.
+    pub vehicles: Vec<String>,
+    /// A strategy (`.ems`) for every vehicle instead of each one's own.
+    #[serde(default)]
+    pub strategy: Option<String>,
+    /// Cycles: bundled names, CSV or MDF4 files, or folders of them.
+    pub cycles: Vec<String>,
+    /// Time step, s.
+    #[serde(default = "default_dt")]
+    pub dt: f64,
+    /// User modes handed to the HCU (0 Hybrid, 1 EV, 2 E-Save, 3 Charge); none: 0.
+    #[serde(default)]
+    pub user_modes: Vec<f64>,
+    /// Initial displayed SOC, %; none: each vehicle's own.
+    #[serde(default)]
+    pub soc0_pct: Vec<f64>,
+    /// Strategy params, each over its values (in the param's declared unit).
+    #[serde(default)]
+    pub params: BTreeMap<String, Axis>,
+    /// Strategy tables, each scaled by factors (unit "1").
+    #[serde(default)]
+    pub table_scales: BTreeMap<String, Axis>,
+}
+
+fn default_dt() -> f64 {
+    0.1
+}
+
+/// The values of one swept quantity.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+pub enum Axis {
+    /// These values.
+    Values {
+        values: Vec<f64>,
+        /// The unit they are written in; must be the declared one.
+        #[serde(default)]
+        unit: Option<String>,
+    },
+    /// `steps` values from `from` to `to`, both included.
+    Grid {
+        from: f64,
+        to: f64,
+        steps: usize,
+        #[serde(default)]
+        unit: Option<String>,
+    },
+}
+
+impl Axis {
+    pub fn unit(&self) -> Option<&str> {
+        match self {
+            Axis::Values { unit, .. } | Axis::Grid { unit, .. } => unit.as_deref(),
+        }
+    }
+
+    /// The values, in order; `Err` says what is wrong with the axis.
+    pub fn values(&self) -> Result<Vec<f64>, String> {
+        let v = match self {
+            Axis::Values { values, .. } => values.clone(),
+            Axis::Grid { from, to, steps, .. } => {
+                if *steps == 0 {
+                    return Err("a grid of 0 steps has no value".into());
+                }
+                if *steps == 1 {
+                    if from != to {
+                        return Err("a grid of 1 step needs `from` = `to`".into());
+                    }
+                    vec![*from]
+                } else {
+                    let n = *steps - 1;
+                    // Exact ends; interior points from the start (no accumulation).
+                    (0..=n)
+                        .map(|i| {
+                            if i == n {
+                                *to
+                            } else {
+                                from + (to - from) * (i as f64 / n as f64)
+                            }
+                        })
+                        .collect()
+                }
+            }
+        };
+        if v.is_empty() {
+            return Err("the axis has no value".into());
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(format!("{x} is not a finite number"));
+        }
+        Ok(v)
+    }
+}
+
+/// Where the spec names `key` (a quoted name), as 1-based line and column,
+/// for errors found after parsing.
+pub fn locate(text: &str, key: &str) -> Option<(usize, usize)> {
+    let needle = format!("\"{key}\"");
+    let at = text.find(&needle)?;
+    let line = text[..at].matches('\n').count() + 1;
+    let col = at - text[..at].rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
+    Some((line, col))
+}
+
+/// Parses the spec; a syntax error names line and column.
+pub fn parse(text: &str) -> Result<SweepSpec, String> {
+    // `unit: "%"` rather than `unit: Some("%")`.
+    let opts = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    opts.from_str::<SweepSpec>(text)
+        .map_err(|e| format!("{}:{}: {}", e.position.line, e.position.col, e.code))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grids_end_exactly_and_bad_axes_say_why() {
+        let g = Axis::Grid {
+            from: 0.7,
+            to: 0.9,
+            steps: 3,
+            unit: None,
+        };
+        assert_eq!(g.values().unwrap(), vec![0.7, 0.7 + (0.9 - 0.7) * 0.5, 0.9]);
+        let empty = Axis::Values {
+            values: vec![],
+            unit: None,
+        };
+        assert!(empty.values().unwrap_err().contains("no value"));
+        let zero = Axis::Grid {
+            from: 1.0,
+            to: 2.0,
+            steps: 0,
+            unit: None,
+        };
+        assert!(zero.values().is_err());
+        assert!(Axis::Values {
+            values: vec![f64::NAN],
+            unit: None
+        }
+        .values()
+        .is_err());
+    }
+
+    #[test]
+    fn a_syntax_error_names_its_line() {
+        let e = parse("(vehicles: [\"a.ron\"],\n cycles: [\"nedc\"],\n dtt: 0.1)").unwrap_err();
+        assert!(e.starts_with("3:"), "{e}");
+        let s = parse(
+            "(vehicles: [\"a.ron\"], cycles: [\"nedc\"], params: {\"k_hys\": Grid(from: 0.8, to: 0.9, steps: 2)})",
+        )
+        .unwrap();
+        assert_eq!(s.params["k_hys"].values().unwrap(), vec![0.8, 0.9]);
+        assert_eq!(locate("(\n  params: {\"k_hys\": x}", "k_hys"), Some((2, 12)));
+    }
+}

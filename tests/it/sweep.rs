@@ -1,0 +1,313 @@
+//! `emsc sweep` as a user runs it: the same bytes whatever the thread count,
+//! sharded + merged = unsharded, a resumed sweep = an uninterrupted one, a
+//! case = the `emsc run` of it, the CS SOC aim moving CO2 and end SOC the
+//! way it must, and bad specs refused at their line before anything runs.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("emsc-sweep-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn emsc(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_emsc")).args(args).output().unwrap()
+}
+
+fn sweep(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut a = vec!["sweep", spec.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    a.extend_from_slice(extra);
+    emsc(&a)
+}
+
+const FILES: [&str; 3] = ["cases.jsonl", "cases.csv", "sweep.json"];
+
+fn same_files(a: &Path, b: &Path) -> bool {
+    FILES
+        .iter()
+        .all(|f| std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap())
+}
+
+fn write_spec(dir: &Path) -> PathBuf {
+    let v3 = root().join("vehicles/v3_p2_phev.ron");
+    let spec = format!(
+        r#"(
+    vehicles: ["{}"],
+    cycles: ["wltc3b"],
+    dt: 0.2,
+    soc0_pct: [13],
+    params: {{
+        "soc_cs_aim": Values(values: [11, 13, 15], unit: "%"),
+        "k_hys": Grid(from: 0.8, to: 0.85, steps: 2),
+    }},
+    table_scales: {{ "v_hyb_cs": Values(values: [1.0, 1.2]) }},
+)
+"#,
+        v3.display()
+    );
+    let p = dir.join("spec.ron");
+    std::fs::write(&p, spec).unwrap();
+    p
+}
+
+#[test]
+fn a_sweep_is_the_same_whatever_runs_it() {
+    let d = tmp("same");
+    let spec = write_spec(&d);
+    let one = d.join("one");
+    let o = sweep(&spec, &one, &["--jobs", "1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(one.join("cases.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 12);
+
+    let two = d.join("two");
+    assert!(sweep(&spec, &two, &["--jobs", "2"]).status.success());
+    assert!(same_files(&one, &two), "1 thread and 2 threads differ");
+
+    let shards: Vec<PathBuf> = (1..=3).map(|k| d.join(format!("shard{k}"))).collect();
+    for (k, s) in shards.iter().enumerate() {
+        assert!(sweep(&spec, s, &["--shard", &format!("{}/3", k + 1)]).status.success());
+    }
+    let merged = d.join("merged");
+    let mut a = vec!["sweep", "merge", "--out", merged.to_str().unwrap()];
+    a.extend(shards.iter().rev().map(|s| s.to_str().unwrap()));
+    let o = emsc(&a);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        same_files(&one, &merged),
+        "shards merged differ from the unsharded sweep"
+    );
+    // A shard missing, or one from another sweep, is refused.
+    let o = emsc(&[
+        "sweep",
+        "merge",
+        "--out",
+        d.join("m2").to_str().unwrap(),
+        shards[0].to_str().unwrap(),
+    ]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("shard 2/3 is missing"));
+
+    // Killed after 5 rows and in the middle of the 6th: resumed, the same files.
+    let res = d.join("resumed");
+    std::fs::create_dir_all(&res).unwrap();
+    let jsonl = std::fs::read_to_string(one.join("cases.jsonl")).unwrap();
+    let cut: usize = jsonl.split_inclusive('\n').take(5).map(str::len).sum::<usize>() + 40;
+    std::fs::write(res.join("cases.jsonl"), &jsonl[..cut]).unwrap();
+    let meta = std::fs::read_to_string(one.join("sweep.json")).unwrap();
+    std::fs::write(
+        res.join("sweep.json"),
+        meta.replace("\"complete\": true", "\"complete\": false"),
+    )
+    .unwrap();
+    let o = sweep(&spec, &res, &[]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("resuming after 5 finished cases"));
+    assert!(same_files(&one, &res), "a resumed sweep differs");
+    // Another spec into that folder is refused.
+    let other = d.join("other.ron");
+    std::fs::write(
+        &other,
+        std::fs::read_to_string(&spec).unwrap().replace("dt: 0.2", "dt: 0.5"),
+    )
+    .unwrap();
+    let o = sweep(&other, &res, &[]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("another sweep"));
+}
+
+#[test]
+fn sweep_rows_mean_what_emsc_run_says() {
+    let d = tmp("rows");
+    let spec = write_spec(&d);
+    let out = d.join("out");
+    assert!(sweep(&spec, &out, &[]).status.success());
+    let rows: Vec<serde_json::Value> = std::fs::read_to_string(out.join("cases.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let fig = |r: &serde_json::Value, k: &str| r["summary"][k].as_f64().unwrap();
+    // The case with the strategy's own calibration is the plain run, to the bit.
+    let own = rows
+        .iter()
+        .find(|r| {
+            r["params"]["soc_cs_aim"] == 13.0 && r["params"]["k_hys"] == 0.85 && r["table_scales"]["v_hyb_cs"] == 1.0
+        })
+        .unwrap();
+    let o = emsc(&[
+        "run",
+        root().join("vehicles/v3_p2_phev.ron").to_str().unwrap(),
+        "--cycle",
+        "wltc3b",
+        "--dt",
+        "0.2",
+        "--soc0",
+        "13",
+        "--format",
+        "json",
+    ]);
+    let run: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        own["summary"],
+        run.as_object()
+            .map(|m| {
+                let mut m = m.clone();
+                m.remove("checks");
+                serde_json::Value::Object(m)
+            })
+            .unwrap()
+    );
+    for r in &rows {
+        assert!(
+            r["error"].is_null() && r["checks"]["findings"].as_array().unwrap().is_empty(),
+            "{r}"
+        );
+    }
+    // Charge sustaining from 13 %: a higher SOC aim charges more by load-point
+    // shift, so it ends higher and burns more fuel.
+    for k_hys in [0.8, 0.85] {
+        for scale in [1.0, 1.2] {
+            let at = |aim: f64| {
+                rows.iter()
+                    .find(|r| {
+                        r["params"]["soc_cs_aim"] == aim
+                            && r["params"]["k_hys"] == k_hys
+                            && r["table_scales"]["v_hyb_cs"] == scale
+                    })
+                    .unwrap()
+            };
+            let (lo, mid, hi) = (at(11.0), at(13.0), at(15.0));
+            assert!(
+                fig(lo, "soc_end_pct") < fig(mid, "soc_end_pct") && fig(mid, "soc_end_pct") < fig(hi, "soc_end_pct")
+            );
+            assert!(
+                fig(lo, "co2_g_per_km") < fig(mid, "co2_g_per_km")
+                    && fig(mid, "co2_g_per_km") < fig(hi, "co2_g_per_km")
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_sweep_specs_are_refused_at_their_line() {
+    let d = tmp("bad");
+    let v3 = root().join("vehicles/v3_p2_phev.ron");
+    let co2mpas = root().join("vehicles/co2mpas_hev.ron");
+    let cases = [
+        (&v3, r#""soc_aim": Values(values: [11])"#, "unknown param `soc_aim`"),
+        (
+            &v3,
+            r#""soc_cs_aim": Values(values: [11], unit: "km/h")"#,
+            "declared in %",
+        ),
+        (&v3, r#""soc_cs_aim": Values(values: [])"#, "no value"),
+        (&v3, r#""k_hys": Grid(from: 0.7, to: 0.9, steps: 0)"#, "0 steps"),
+    ];
+    for (veh, body, want) in cases {
+        let spec = d.join("bad.ron");
+        std::fs::write(
+            &spec,
+            format!(
+                "(\n  vehicles: [\"{}\"],\n  cycles: [\"nedc\"],\n  params: {{\n    {body},\n  }},\n)\n",
+                veh.display()
+            ),
+        )
+        .unwrap();
+        let o = sweep(&spec, &d.join("out"), &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{body}");
+        assert!(err.contains("bad.ron:5:5:") && err.contains(want), "{body}: {err}");
+        assert!(!d.join("out").exists(), "{body}: something ran");
+    }
+    // A value outside a param's declared (fit) range: the compiler's error.
+    let text = std::fs::read_to_string(root().join("strategies/co2mpas_hev.ems")).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.contains("fit in") && l.trim_start().starts_with("param"))
+        .unwrap();
+    let name = line.split_whitespace().nth(1).unwrap().trim_end_matches(':');
+    let spec = d.join("range.ron");
+    std::fs::write(
+        &spec,
+        format!(
+            "(\n  vehicles: [\"{}\"],\n  cycles: [\"nedc\"],\n  params: {{\n    \"{name}\": Values(values: [1e9]),\n  }},\n)\n",
+            co2mpas.display()
+        ),
+    )
+    .unwrap();
+    let o = sweep(&spec, &d.join("out"), &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("range.ron:5:5:") && err.contains("fit range"),
+        "{err}"
+    );
+    // A syntax error, and an unknown field, by line and column.
+    std::fs::write(&spec, "(\n  vehicles: [],\n  cyclez: [],\n)").unwrap();
+    let err = String::from_utf8_lossy(&sweep(&spec, &d.join("out"), &[]).stderr).to_string();
+    assert!(err.contains("range.ron:3:"), "{err}");
+}
+
+/// The swept values set in place (one compile per vehicle) give every case
+/// to the bit what compiling the case gives; a param the compiler needs as a
+/// number (a `held` duration) is swept by compiling each case instead.
+#[test]
+fn values_set_in_place_are_a_compile_of_each_case() {
+    use emsc::sweep::{spec, CycleInput, Plan, VehicleInput};
+    let v3 = || {
+        let file = emsc::diag::SourceFile::new(
+            "vehicles/v3_p2_phev.ron",
+            std::fs::read_to_string(root().join("vehicles/v3_p2_phev.ron")).unwrap(),
+        );
+        VehicleInput {
+            label: "v3".into(),
+            vehicle: emsc::setup::Vehicle::parse(file).unwrap(),
+            strategy: emsc::diag::SourceFile::new(
+                "strategies/v3_p2_phev.ems",
+                std::fs::read_to_string(root().join("strategies/v3_p2_phev.ems")).unwrap(),
+            ),
+        }
+    };
+    let cycles = || {
+        vec![CycleInput {
+            label: "nedc".into(),
+            cycle: emsc::cycle::bundled("nedc").unwrap(),
+        }]
+    };
+    let text = r#"(vehicles: ["v3"], cycles: ["nedc"], dt: 0.5, soc0_pct: [13, 60],
+        params: { "soc_cs_aim": Values(values: [11, 15]), "k_hys": Values(values: [0.7, 0.9]), "v_start_min": Values(values: [20, 30]) },
+        table_scales: { "v_hyb_cs": Values(values: [0.8, 1.25]), "trq_lps": Values(values: [1.3]) })"#;
+    let s = spec::parse(text).unwrap();
+    let plan = Plan::new(&s, vec![v3()], cycles()).unwrap();
+    assert!(plan.in_place(0) && plan.notes.is_empty(), "{:?}", plan.notes);
+    let mut reference = Plan::new(&s, vec![v3()], cycles()).unwrap();
+    reference.recompile_every_case = true;
+    assert_eq!(plan.n_cases(), 2 * 2 * 2 * 2 * 2);
+    for i in 0..plan.n_cases() {
+        let (a, b) = (plan.run_case(i), reference.run_case(i));
+        assert!(a.error.is_none(), "{:?}", a.error);
+        assert_eq!(a.json_line(), b.json_line(), "case {i}");
+    }
+    // The values act: from 13 %, an aim of 11 % drives electrically, one of
+    // 15 % charges by load-point shift and burns fuel (cases 0 and 4 differ
+    // in the aim only).
+    let (c0, c4) = (plan.case(0), plan.case(4));
+    assert_eq!((c0.params[1].1, c4.params[1].1), (11.0, 15.0));
+    assert_eq!((c0.params[0].1, c0.params[2].1), (c4.params[0].1, c4.params[2].1));
+    let fuel = |i: usize| plan.run_case(i).summary.unwrap().fuel_g;
+    assert!(fuel(4) > fuel(0) + 50.0, "{} {}", fuel(0), fuel(4));
+
+    let timer = spec::parse(
+        r#"(vehicles: ["v3"], cycles: ["nedc"], dt: 0.5, soc0_pct: [13], params: { "t_stop_hold": Values(values: [1, 3]) })"#,
+    )
+    .unwrap();
+    let plan = Plan::new(&timer, vec![v3()], cycles()).unwrap();
+    assert!(!plan.in_place(0));
+    assert!(plan.notes[0].contains("every case compiles"), "{:?}", plan.notes);
+    let (a, b) = (plan.run_case(0), plan.run_case(1));
+    assert_ne!(a.summary.unwrap().fuel_g, b.summary.unwrap().fuel_g);
+}
