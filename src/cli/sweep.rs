@@ -343,7 +343,8 @@ fn resume(
     Ok(good)
 }
 
-/// `cases.csv` from the JSON Lines file; returns the number of failed cases.
+/// `cases.csv` and `summary.html` from the JSON Lines file; returns the
+/// number of failed cases.
 fn write_csv((params, tables): (Vec<String>, Vec<String>), jsonl: &Path, csv: &Path) -> Result<usize, String> {
     let f = std::fs::File::open(jsonl).map_err(|e| format!("cannot read {}: {e}", jsonl.display()))?;
     let mut w = std::io::BufWriter::new(
@@ -352,6 +353,9 @@ fn write_csv((params, tables): (Vec<String>, Vec<String>), jsonl: &Path, csv: &P
     let werr = |e: std::io::Error| format!("cannot write {}: {e}", csv.display());
     writeln!(w, "{}", csv_header(&params, &tables)).map_err(werr)?;
     let mut failed = 0;
+    // What the page needs of each row (the whole summaries would hold
+    // tens of MB for a large sweep).
+    let mut slim = Vec::new();
     for line in std::io::BufReader::new(f).lines() {
         let line = line.map_err(|e| format!("cannot read {}: {e}", jsonl.display()))?;
         let v: Value = serde_json::from_str(&line).map_err(|e| format!("{}: {e}", jsonl.display()))?;
@@ -359,8 +363,20 @@ fn write_csv((params, tables): (Vec<String>, Vec<String>), jsonl: &Path, csv: &P
             failed += 1;
         }
         writeln!(w, "{}", csv_line(&v, &params, &tables)).map_err(werr)?;
+        let s = &v["summary"];
+        slim.push(serde_json::json!({
+            "case": v["case"], "vehicle": v["vehicle"], "cycle": v["cycle"],
+            "params": v["params"], "table_scales": v["table_scales"],
+            "summary": if s.is_null() { Value::Null } else { serde_json::json!({
+                "co2_g_per_km": s["co2_g_per_km"], "soc_start_pct": s["soc_start_pct"],
+                "soc_end_pct": s["soc_end_pct"], "engine_starts": s["engine_starts"],
+            })},
+        }));
     }
     w.flush().map_err(werr)?;
+    let html = csv.with_file_name("summary.html");
+    std::fs::write(&html, emsc::sweep::report::page(&slim, &params, &tables))
+        .map_err(|e| format!("cannot write {}: {e}", html.display()))?;
     Ok(failed)
 }
 

@@ -39,7 +39,10 @@ const ALLOWED: &[(&str, &[&str])] = &[
         ],
     ),
     // Sweeps: many setups and runs from one spec.
-    ("sweep", &["setup", "compile", "vm", "sim", "cycle", "diag", "hcu"]),
+    (
+        "sweep",
+        &["plot", "setup", "compile", "vm", "sim", "cycle", "diag", "hcu"],
+    ),
     // Measured runs: column maps and the import of logs.
     ("measured", &["mdf4", "cycle", "units"]),
     // The reports' shared plot helpers, and the run report.

@@ -27,7 +27,7 @@ fn sweep(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     emsc(&a)
 }
 
-const FILES: [&str; 3] = ["cases.jsonl", "cases.csv", "sweep.json"];
+const FILES: [&str; 4] = ["cases.jsonl", "cases.csv", "sweep.json", "summary.html"];
 
 fn same_files(a: &Path, b: &Path) -> bool {
     FILES
@@ -71,9 +71,29 @@ fn a_sweep_is_the_same_whatever_runs_it() {
     assert!(sweep(&spec, &two, &["--jobs", "2"]).status.success());
     assert!(same_files(&one, &two), "1 thread and 2 threads differ");
 
-    let shards: Vec<PathBuf> = (1..=3).map(|k| d.join(format!("shard{k}"))).collect();
-    for (k, s) in shards.iter().enumerate() {
-        assert!(sweep(&spec, s, &["--shard", &format!("{}/3", k + 1)]).status.success());
+    // Four shards as four processes, as a job array runs them (docs/scale.md).
+    let shards: Vec<PathBuf> = (1..=4).map(|k| d.join(format!("shard{k}"))).collect();
+    let running: Vec<_> = shards
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            Command::new(env!("CARGO_BIN_EXE_emsc"))
+                .args([
+                    "sweep",
+                    spec.to_str().unwrap(),
+                    "--out",
+                    s.to_str().unwrap(),
+                    "--jobs",
+                    "1",
+                ])
+                .args(["--shard", &format!("{}/4", k + 1)])
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for mut p in running {
+        assert!(p.wait().unwrap().success());
     }
     let merged = d.join("merged");
     let mut a = vec!["sweep", "merge", "--out", merged.to_str().unwrap()];
@@ -92,7 +112,7 @@ fn a_sweep_is_the_same_whatever_runs_it() {
         d.join("m2").to_str().unwrap(),
         shards[0].to_str().unwrap(),
     ]);
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("shard 2/3 is missing"));
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("shard 2/4 is missing"));
 
     // Killed after 5 rows and in the middle of the 6th: resumed, the same files.
     let res = d.join("resumed");
