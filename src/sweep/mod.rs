@@ -53,6 +53,9 @@ pub struct Case {
     pub table_scales: Vec<(String, f64)>,
 }
 
+/// One sampled point: (param values, table factors), each by name.
+type Spoint = (Vec<(String, f64)>, Vec<(String, f64)>);
+
 /// A sweep ready to run: inputs checked, plants built.
 pub struct Plan {
     pub dt_s: f64,
@@ -62,6 +65,8 @@ pub struct Plan {
     soc0: Vec<Option<f64>>,
     params: Vec<(String, Vec<f64>)>,
     tables: Vec<(String, Vec<f64>)>,
+    /// Latin-hypercube points over the `Range` axes.
+    samples: Vec<Spoint>,
     /// Per vehicle: its strategy compiled with its own calibration (the
     /// declared params and tables, their units and prior data).
     base: Vec<Compiled>,
@@ -151,11 +156,38 @@ impl Plan {
             spec.soc0_pct.iter().map(|s| Some(*s)).collect()
         };
         let axis = |name: &str, a: &spec::Axis| a.values().map_err(|e| plan_err(Some(name), format!("`{name}`: {e}")));
+        // Ranges: sampled jointly; their ends stand for them in the checks.
+        let mut ranges: Vec<(String, bool, f64, f64)> = Vec::new();
+        let mut ends = |name: &str, a: &spec::Axis, table: bool| -> Result<Option<Vec<f64>>, PlanError> {
+            match a.range() {
+                None => Ok(None),
+                Some(Err(e)) => Err(plan_err(Some(name), format!("`{name}`: {e}"))),
+                Some(Ok((lo, hi))) => {
+                    if spec.samples.is_none() {
+                        return Err(plan_err(
+                            Some(name),
+                            format!("`{name}` is a Range: say how to sample it, e.g. `samples: LatinHypercube(n: 100, seed: 1)`"),
+                        ));
+                    }
+                    ranges.push((name.to_string(), table, lo, hi));
+                    Ok(Some(vec![lo, hi]))
+                }
+            }
+        };
         let mut params = Vec::new();
+        let mut checked_params = Vec::new();
         for (name, a) in &spec.params {
-            params.push((name.clone(), axis(name, a)?));
+            match ends(name, a, false)? {
+                Some(e) => checked_params.push((name.clone(), e)),
+                None => {
+                    let v = axis(name, a)?;
+                    checked_params.push((name.clone(), v.clone()));
+                    params.push((name.clone(), v));
+                }
+            }
         }
         let mut tables = Vec::new();
+        let mut checked_tables = Vec::new();
         for (name, a) in &spec.table_scales {
             if a.unit().is_some_and(|u| u != "1") {
                 return Err(plan_err(
@@ -166,8 +198,44 @@ impl Plan {
                     ),
                 ));
             }
-            tables.push((name.clone(), axis(name, a)?));
+            match ends(name, a, true)? {
+                Some(e) => checked_tables.push((name.clone(), e)),
+                None => {
+                    let v = axis(name, a)?;
+                    checked_tables.push((name.clone(), v.clone()));
+                    tables.push((name.clone(), v));
+                }
+            }
         }
+        let samples = match &spec.samples {
+            None => Vec::new(),
+            Some(s) => {
+                let spec::Samples::LatinHypercube { n, .. } = s;
+                if ranges.is_empty() {
+                    return Err(plan_err(
+                        Some("samples"),
+                        "`samples` given, but no axis is a Range".into(),
+                    ));
+                }
+                if *n == 0 {
+                    return Err(plan_err(
+                        Some("samples"),
+                        "a Latin hypercube of 0 points has no case".into(),
+                    ));
+                }
+                s.unit_points(ranges.len())
+                    .into_iter()
+                    .map(|u| {
+                        let mut point: Spoint = (Vec::new(), Vec::new());
+                        for ((name, table, lo, hi), x) in ranges.iter().zip(u) {
+                            let v = lo + (hi - lo) * x;
+                            if *table { &mut point.1 } else { &mut point.0 }.push((name.clone(), v));
+                        }
+                        point
+                    })
+                    .collect()
+            }
+        };
 
         let mut base = Vec::new();
         let mut tunable = Vec::new();
@@ -176,7 +244,7 @@ impl Plan {
         for v in &vehicles {
             let compiled = compile_with(v, &v.vehicle.spec.calibration, spec.dt).map_err(|e| plan_err(None, e))?;
             check_names(v, &compiled, spec)?;
-            match tunable_compile(v, &compiled, &params, &tables, spec.dt) {
+            match tunable_compile(v, &compiled, &checked_params, &checked_tables, spec.dt) {
                 Ok(t) => tunable.push(Some(t)),
                 Err(why) => {
                     notes.push(format!("{}: every case compiles its strategy ({why})", v.label));
@@ -184,7 +252,7 @@ impl Plan {
                 }
             }
             // Every value of every axis on its own, through the compiler's checks.
-            for (name, values) in &params {
+            for (name, values) in &checked_params {
                 for x in values {
                     let mut cal = v.vehicle.spec.calibration.clone();
                     cal.params.insert(name.clone(), *x);
@@ -228,6 +296,7 @@ impl Plan {
             soc0,
             params,
             tables,
+            samples,
             base,
             tunable,
             notes,
@@ -253,6 +322,7 @@ impl Plan {
         ];
         r.extend(self.params.iter().map(|(_, v)| v.len()));
         r.extend(self.tables.iter().map(|(_, v)| v.len()));
+        r.push(self.samples.len().max(1));
         r
     }
 
@@ -273,9 +343,10 @@ impl Plan {
 
     /// The names of the swept params and tables (the rows' extra columns).
     pub fn swept(&self) -> (Vec<String>, Vec<String>) {
+        let c = self.case(0);
         (
-            self.params.iter().map(|(n, _)| n.clone()).collect(),
-            self.tables.iter().map(|(n, _)| n.clone()).collect(),
+            c.params.into_iter().map(|(n, _)| n).collect(),
+            c.table_scales.into_iter().map(|(n, _)| n).collect(),
         )
     }
 
@@ -288,25 +359,33 @@ impl Plan {
             *d = k % n.max(&1);
             k /= n.max(&1);
         }
-        let np = self.params.len();
+        let (np, nt) = (self.params.len(), self.tables.len());
+        let mut params: Vec<(String, f64)> = self
+            .params
+            .iter()
+            .zip(&digits[4..4 + np])
+            .map(|((n, v), d)| (n.clone(), v[*d]))
+            .collect();
+        let mut table_scales: Vec<(String, f64)> = self
+            .tables
+            .iter()
+            .zip(&digits[4 + np..4 + np + nt])
+            .map(|((n, v), d)| (n.clone(), v[*d]))
+            .collect();
+        if let Some((p, t)) = self.samples.get(digits[4 + np + nt]) {
+            params.extend(p.iter().cloned());
+            table_scales.extend(t.iter().cloned());
+        }
+        params.sort_by(|a, b| a.0.cmp(&b.0));
+        table_scales.sort_by(|a, b| a.0.cmp(&b.0));
         Case {
             index: i,
             vehicle: digits[0],
             cycle: digits[1],
             user_mode: self.user_modes[digits[2]],
             soc0_pct: self.soc0[digits[3]],
-            params: self
-                .params
-                .iter()
-                .zip(&digits[4..4 + np])
-                .map(|((n, v), d)| (n.clone(), v[*d]))
-                .collect(),
-            table_scales: self
-                .tables
-                .iter()
-                .zip(&digits[4 + np..])
-                .map(|((n, v), d)| (n.clone(), v[*d]))
-                .collect(),
+            params,
+            table_scales,
         }
     }
 

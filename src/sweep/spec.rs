@@ -30,6 +30,48 @@ pub struct SweepSpec {
     /// Strategy tables, each scaled by factors (unit "1").
     #[serde(default)]
     pub table_scales: BTreeMap<String, Axis>,
+    /// How the `Range` axes are sampled, jointly.
+    #[serde(default)]
+    pub samples: Option<Samples>,
+}
+
+/// Joint samples of every `Range` axis.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+pub enum Samples {
+    /// `n` points, each axis cut into `n` equal strata and each stratum
+    /// used once (McKay's Latin hypercube), from a seeded generator.
+    LatinHypercube { n: usize, seed: u64 },
+}
+
+impl Samples {
+    /// The points: `dims` coordinates each in [0, 1), reproducible from the
+    /// seed on any machine and version (SplitMix64, written out here, so
+    /// that no crate update moves the points).
+    pub fn unit_points(&self, dims: usize) -> Vec<Vec<f64>> {
+        let Samples::LatinHypercube { n, seed } = *self;
+        let mut state = seed;
+        let mut next = move || {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        };
+        let mut pts = vec![vec![0.0; dims]; n];
+        for d in 0..dims {
+            // A random permutation of the strata (Fisher-Yates).
+            let mut perm: Vec<usize> = (0..n).collect();
+            for i in (1..n).rev() {
+                let j = (next() % (i as u64 + 1)) as usize;
+                perm.swap(i, j);
+            }
+            for (j, p) in pts.iter_mut().enumerate() {
+                let u = (next() >> 11) as f64 / (1u64 << 53) as f64;
+                p[d] = (perm[j] as f64 + u) / n as f64;
+            }
+        }
+        pts
+    }
 }
 
 fn default_dt() -> f64 {
@@ -46,6 +88,14 @@ pub enum Axis {
         #[serde(default)]
         unit: Option<String>,
     },
+    /// Sampled between `from` and `to` by the spec's `samples`, jointly
+    /// with every other `Range`.
+    Range {
+        from: f64,
+        to: f64,
+        #[serde(default)]
+        unit: Option<String>,
+    },
     /// `steps` values from `from` to `to`, both included.
     Grid {
         from: f64,
@@ -59,13 +109,28 @@ pub enum Axis {
 impl Axis {
     pub fn unit(&self) -> Option<&str> {
         match self {
-            Axis::Values { unit, .. } | Axis::Grid { unit, .. } => unit.as_deref(),
+            Axis::Values { unit, .. } | Axis::Grid { unit, .. } | Axis::Range { unit, .. } => unit.as_deref(),
+        }
+    }
+
+    /// A `Range`'s ends (checked: finite, `from` < `to`), `None` for a list or grid.
+    pub fn range(&self) -> Option<Result<(f64, f64), String>> {
+        match *self {
+            Axis::Range { from, to, .. } => Some(if from.is_finite() && to.is_finite() && from < to {
+                Ok((from, to))
+            } else {
+                Err(format!(
+                    "a range needs finite ends with `from` < `to`, not {from} .. {to}"
+                ))
+            }),
+            _ => None,
         }
     }
 
     /// The values, in order; `Err` says what is wrong with the axis.
     pub fn values(&self) -> Result<Vec<f64>, String> {
         let v = match self {
+            Axis::Range { .. } => return Err("a range is sampled, not listed".into()),
             Axis::Values { values, .. } => values.clone(),
             Axis::Grid { from, to, steps, .. } => {
                 if *steps == 0 {
@@ -150,6 +215,26 @@ mod tests {
         }
         .values()
         .is_err());
+    }
+
+    #[test]
+    fn a_latin_hypercube_uses_every_stratum_once_and_repeats_from_its_seed() {
+        let s = Samples::LatinHypercube { n: 50, seed: 7 };
+        let pts = s.unit_points(3);
+        assert_eq!(pts.len(), 50);
+        for d in 0..3 {
+            let mut strata: Vec<usize> = pts.iter().map(|p| (p[d] * 50.0) as usize).collect();
+            strata.sort_unstable();
+            assert_eq!(strata, (0..50).collect::<Vec<_>>(), "dimension {d}");
+            assert!(pts.iter().all(|p| (0.0..1.0).contains(&p[d])));
+        }
+        assert_eq!(pts, s.unit_points(3));
+        assert_ne!(pts, Samples::LatinHypercube { n: 50, seed: 8 }.unit_points(3));
+        // The dimensions are not the same permutation.
+        assert_ne!(
+            pts.iter().map(|p| (p[0] * 50.0) as usize).collect::<Vec<_>>(),
+            pts.iter().map(|p| (p[1] * 50.0) as usize).collect::<Vec<_>>()
+        );
     }
 
     #[test]

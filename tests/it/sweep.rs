@@ -266,6 +266,27 @@ fn bad_sweep_specs_are_refused_at_their_line() {
         !o.status.success() && err.contains("range.ron:5:5:") && err.contains("fit range"),
         "{err}"
     );
+    // A range without samples, samples without a range.
+    std::fs::write(
+        &spec,
+        format!("(\n  vehicles: [\"{}\"],\n  cycles: [\"nedc\"],\n  params: {{\n    \"k_hys\": Range(from: 0.7, to: 0.9),\n  }},\n)\n", v3.display()),
+    )
+    .unwrap();
+    let err = String::from_utf8_lossy(&sweep(&spec, &d.join("out"), &[]).stderr).to_string();
+    assert!(
+        err.contains("range.ron:5:5:") && err.contains("LatinHypercube"),
+        "{err}"
+    );
+    std::fs::write(
+        &spec,
+        format!(
+            "(\n  vehicles: [\"{}\"],\n  cycles: [\"nedc\"],\n  samples: LatinHypercube(n: 4, seed: 1),\n)\n",
+            v3.display()
+        ),
+    )
+    .unwrap();
+    let err = String::from_utf8_lossy(&sweep(&spec, &d.join("out"), &[]).stderr).to_string();
+    assert!(err.contains("no axis is a Range"), "{err}");
     // A syntax error, and an unknown field, by line and column.
     std::fs::write(&spec, "(\n  vehicles: [],\n  cyclez: [],\n)").unwrap();
     let err = String::from_utf8_lossy(&sweep(&spec, &d.join("out"), &[]).stderr).to_string();
@@ -320,6 +341,41 @@ fn values_set_in_place_are_a_compile_of_each_case() {
     assert_eq!((c0.params[0].1, c0.params[2].1), (c4.params[0].1, c4.params[2].1));
     let fuel = |i: usize| plan.run_case(i).summary.unwrap().fuel_g;
     assert!(fuel(4) > fuel(0) + 50.0, "{} {}", fuel(0), fuel(4));
+
+    // Latin-hypercube samples over ranges: each value inside its range, each
+    // of the n strata used once, set in place as a compile would.
+    let lhs = spec::parse(
+        r#"(vehicles: ["v3"], cycles: ["nedc"], dt: 0.5, soc0_pct: [13],
+            params: { "soc_cs_aim": Range(from: 11, to: 15, unit: "%"), "k_hys": Values(values: [0.8]) },
+            table_scales: { "v_hyb_cs": Range(from: 0.8, to: 1.2) },
+            samples: LatinHypercube(n: 6, seed: 3))"#,
+    )
+    .unwrap();
+    let plan = Plan::new(&lhs, vec![v3()], cycles()).unwrap();
+    let mut reference = Plan::new(&lhs, vec![v3()], cycles()).unwrap();
+    reference.recompile_every_case = true;
+    assert!(plan.in_place(0) && plan.n_cases() == 6);
+    assert_eq!(
+        plan.swept(),
+        (
+            vec!["k_hys".to_string(), "soc_cs_aim".to_string()],
+            vec!["v_hyb_cs".to_string()]
+        )
+    );
+    let mut strata = Vec::new();
+    for i in 0..6 {
+        let c = plan.case(i);
+        let aim = c.params[1].1;
+        assert!((11.0..15.0).contains(&aim) && (0.8..1.2).contains(&c.table_scales[0].1));
+        strata.push(((aim - 11.0) / 4.0 * 6.0) as usize);
+        assert_eq!(
+            plan.run_case(i).json_line(),
+            reference.run_case(i).json_line(),
+            "sample {i}"
+        );
+    }
+    strata.sort_unstable();
+    assert_eq!(strata, vec![0, 1, 2, 3, 4, 5]);
 
     let timer = spec::parse(
         r#"(vehicles: ["v3"], cycles: ["nedc"], dt: 0.5, soc0_pct: [13], params: { "t_stop_hold": Values(values: [1, 3]) })"#,
