@@ -174,20 +174,25 @@ impl Plan {
                 }
             }
         };
-        let mut params = Vec::new();
-        let mut checked_params = Vec::new();
-        for (name, a) in &spec.params {
-            match ends(name, a, false)? {
-                Some(e) => checked_params.push((name.clone(), e)),
+        // Per axis kind: the listed values (a case axis each) and the values
+        // the compiler checks (the lists, and each range's ends).
+        type Axes = Vec<(String, Vec<f64>)>;
+        let mut split = |name: &str, a: &spec::Axis, table: bool, listed: &mut Axes, checked: &mut Axes| {
+            match ends(name, a, table)? {
+                Some(e) => checked.push((name.to_string(), e)),
                 None => {
                     let v = axis(name, a)?;
-                    checked_params.push((name.clone(), v.clone()));
-                    params.push((name.clone(), v));
+                    checked.push((name.to_string(), v.clone()));
+                    listed.push((name.to_string(), v));
                 }
             }
+            Ok::<(), PlanError>(())
+        };
+        let (mut params, mut checked_params) = (Vec::new(), Vec::new());
+        for (name, a) in &spec.params {
+            split(name, a, false, &mut params, &mut checked_params)?;
         }
-        let mut tables = Vec::new();
-        let mut checked_tables = Vec::new();
+        let (mut tables, mut checked_tables) = (Vec::new(), Vec::new());
         for (name, a) in &spec.table_scales {
             if a.unit().is_some_and(|u| u != "1") {
                 return Err(plan_err(
@@ -198,14 +203,7 @@ impl Plan {
                     ),
                 ));
             }
-            match ends(name, a, true)? {
-                Some(e) => checked_tables.push((name.clone(), e)),
-                None => {
-                    let v = axis(name, a)?;
-                    checked_tables.push((name.clone(), v.clone()));
-                    tables.push((name.clone(), v));
-                }
-            }
+            split(name, a, true, &mut tables, &mut checked_tables)?;
         }
         let samples = match &spec.samples {
             None => Vec::new(),

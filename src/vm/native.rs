@@ -334,34 +334,26 @@ fn translate(chunk: &Chunk, b: &mut FunctionBuilder<'_>, ptr: types::Type) {
                 let x = v(b, src);
                 set(b, dst, x);
             }
-            Op::Add { dst, a, b: c } => {
+            Op::Add { dst, a, b: c }
+            | Op::Sub { dst, a, b: c }
+            | Op::Mul { dst, a, b: c }
+            | Op::Div { dst, a, b: c } => {
                 let (x, y) = (v(b, a), v(b, c));
-                let r = b.ins().fadd(x, y);
+                let r = match op {
+                    Op::Add { .. } => b.ins().fadd(x, y),
+                    Op::Sub { .. } => b.ins().fsub(x, y),
+                    Op::Mul { .. } => b.ins().fmul(x, y),
+                    _ => b.ins().fdiv(x, y),
+                };
                 set(b, dst, r);
             }
-            Op::Sub { dst, a, b: c } => {
-                let (x, y) = (v(b, a), v(b, c));
-                let r = b.ins().fsub(x, y);
-                set(b, dst, r);
-            }
-            Op::Mul { dst, a, b: c } => {
-                let (x, y) = (v(b, a), v(b, c));
-                let r = b.ins().fmul(x, y);
-                set(b, dst, r);
-            }
-            Op::Div { dst, a, b: c } => {
-                let (x, y) = (v(b, a), v(b, c));
-                let r = b.ins().fdiv(x, y);
-                set(b, dst, r);
-            }
-            Op::Neg { dst, a } => {
+            Op::Neg { dst, a } | Op::Abs { dst, a } => {
                 let x = v(b, a);
-                let r = b.ins().fneg(x);
-                set(b, dst, r);
-            }
-            Op::Abs { dst, a } => {
-                let x = v(b, a);
-                let r = b.ins().fabs(x);
+                let r = if matches!(op, Op::Neg { .. }) {
+                    b.ins().fneg(x)
+                } else {
+                    b.ins().fabs(x)
+                };
                 set(b, dst, r);
             }
             // `x == 0.0` is exactly `!(x != 0.0)`, NaN included.
