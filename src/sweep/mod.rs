@@ -129,112 +129,15 @@ impl Plan {
         if cycles.is_empty() {
             return Err(plan_err(Some("cycles"), "no cycle to run".into()));
         }
-        let user_modes = if spec.user_modes.is_empty() {
-            vec![0.0]
-        } else {
-            spec.user_modes.clone()
-        };
-        if let Some(m) = user_modes.iter().find(|m| ![0.0, 1.0, 2.0, 3.0].contains(*m)) {
-            return Err(plan_err(
-                Some("user_modes"),
-                format!("user mode {m} is not one of 0 (Hybrid), 1 (EV), 2 (E-Save), 3 (Charge)"),
-            ));
-        }
-        if let Some(s) = spec
-            .soc0_pct
-            .iter()
-            .find(|s| !(s.is_finite() && (0.0..=100.0).contains(*s)))
-        {
-            return Err(plan_err(
-                Some("soc0_pct"),
-                format!("initial SOC {s} % is outside 0..100"),
-            ));
-        }
-        let soc0: Vec<Option<f64>> = if spec.soc0_pct.is_empty() {
-            vec![None]
-        } else {
-            spec.soc0_pct.iter().map(|s| Some(*s)).collect()
-        };
-        let axis = |name: &str, a: &spec::Axis| a.values().map_err(|e| plan_err(Some(name), format!("`{name}`: {e}")));
-        // Ranges: sampled jointly; their ends stand for them in the checks.
-        let mut ranges: Vec<(String, bool, f64, f64)> = Vec::new();
-        let mut ends = |name: &str, a: &spec::Axis, table: bool| -> Result<Option<Vec<f64>>, PlanError> {
-            match a.range() {
-                None => Ok(None),
-                Some(Err(e)) => Err(plan_err(Some(name), format!("`{name}`: {e}"))),
-                Some(Ok((lo, hi))) => {
-                    if spec.samples.is_none() {
-                        return Err(plan_err(
-                            Some(name),
-                            format!("`{name}` is a Range: say how to sample it, e.g. `samples: LatinHypercube(n: 100, seed: 1)`"),
-                        ));
-                    }
-                    ranges.push((name.to_string(), table, lo, hi));
-                    Ok(Some(vec![lo, hi]))
-                }
-            }
-        };
-        // Per axis kind: the listed values (a case axis each) and the values
-        // the compiler checks (the lists, and each range's ends).
-        type Axes = Vec<(String, Vec<f64>)>;
-        let mut split = |name: &str, a: &spec::Axis, table: bool, listed: &mut Axes, checked: &mut Axes| {
-            match ends(name, a, table)? {
-                Some(e) => checked.push((name.to_string(), e)),
-                None => {
-                    let v = axis(name, a)?;
-                    checked.push((name.to_string(), v.clone()));
-                    listed.push((name.to_string(), v));
-                }
-            }
-            Ok::<(), PlanError>(())
-        };
-        let (mut params, mut checked_params) = (Vec::new(), Vec::new());
-        for (name, a) in &spec.params {
-            split(name, a, false, &mut params, &mut checked_params)?;
-        }
-        let (mut tables, mut checked_tables) = (Vec::new(), Vec::new());
-        for (name, a) in &spec.table_scales {
-            if a.unit().is_some_and(|u| u != "1") {
-                return Err(plan_err(
-                    Some(name),
-                    format!(
-                        "table `{name}` is scaled by plain factors: its unit is \"1\", not \"{}\"",
-                        a.unit().unwrap_or("")
-                    ),
-                ));
-            }
-            split(name, a, true, &mut tables, &mut checked_tables)?;
-        }
-        let samples = match &spec.samples {
-            None => Vec::new(),
-            Some(s) => {
-                let spec::Samples::LatinHypercube { n, .. } = s;
-                if ranges.is_empty() {
-                    return Err(plan_err(
-                        Some("samples"),
-                        "`samples` given, but no axis is a Range".into(),
-                    ));
-                }
-                if *n == 0 {
-                    return Err(plan_err(
-                        Some("samples"),
-                        "a Latin hypercube of 0 points has no case".into(),
-                    ));
-                }
-                s.unit_points(ranges.len())
-                    .into_iter()
-                    .map(|u| {
-                        let mut point: Spoint = (Vec::new(), Vec::new());
-                        for ((name, table, lo, hi), x) in ranges.iter().zip(u) {
-                            let v = lo + (hi - lo) * x;
-                            if *table { &mut point.1 } else { &mut point.0 }.push((name.clone(), v));
-                        }
-                        point
-                    })
-                    .collect()
-            }
-        };
-
+        let CaseAxes {
+            user_modes,
+            soc0,
+            params,
+            tables,
+            checked_params,
+            checked_tables,
+            samples,
+        } = case_axes(spec)?;
         let mut base = Vec::new();
         let mut tunable = Vec::new();
         let mut notes = Vec::new();
@@ -249,42 +152,9 @@ impl Plan {
                     tunable.push(None);
                 }
             }
-            // Every value of every axis on its own, through the compiler's checks.
-            for (name, values) in &checked_params {
-                for x in values {
-                    let mut cal = v.vehicle.spec.calibration.clone();
-                    cal.params.insert(name.clone(), *x);
-                    compile_with(v, &cal, spec.dt).map_err(|e| {
-                        plan_err(
-                            Some(name),
-                            format!("`{name}` = {x} does not compile for {}: {e}", v.label),
-                        )
-                    })?;
-                }
-            }
-            let mut by = BTreeMap::new();
-            for c in &cycles {
-                let rl = road_load_for(&c.cycle);
-                let grid = Grid::new(&c.cycle, spec.dt)
-                    .map_err(|e| plan_err(Some(&c.label), format!("cycle {}: {e}", c.label)))?;
-                grid.check_gears(v.vehicle.spec.transmission.gear_ratios.len())
-                    .map_err(|e| plan_err(Some(&c.label), format!("cycle {} on {}: {e}", c.label, v.label)))?;
-                for (si, s) in soc0.iter().enumerate() {
-                    if by.contains_key(&(rl_code(rl), si)) {
-                        continue;
-                    }
-                    let opts = PlantOptions {
-                        road_load: rl,
-                        soc0: s.map(|p| p / 100.0),
-                        ambient_c: None,
-                    };
-                    let p = Plant::from_spec(&v.vehicle.spec, &opts)
-                        .map_err(|e| plan_err(None, format!("vehicle {}: {e}", v.label)))?;
-                    by.insert((rl_code(rl), si), p);
-                }
-            }
+            check_values(v, &checked_params, spec.dt)?;
+            plants.push(plants_of(v, &cycles, &soc0, spec.dt)?);
             base.push(compiled);
-            plants.push(by);
         }
         let plan = Plan {
             dt_s: spec.dt,
@@ -436,6 +306,184 @@ impl Plan {
             &case.table_scales,
         )
     }
+}
+
+/// The case axes of a spec, checked; the values the compiler must accept
+/// (each list, each range's ends); the Latin-hypercube points.
+struct CaseAxes {
+    user_modes: Vec<f64>,
+    soc0: Vec<Option<f64>>,
+    params: Vec<(String, Vec<f64>)>,
+    tables: Vec<(String, Vec<f64>)>,
+    checked_params: Vec<(String, Vec<f64>)>,
+    checked_tables: Vec<(String, Vec<f64>)>,
+    samples: Vec<Spoint>,
+}
+
+fn case_axes(spec: &SweepSpec) -> Result<CaseAxes, PlanError> {
+    let user_modes = if spec.user_modes.is_empty() {
+        vec![0.0]
+    } else {
+        spec.user_modes.clone()
+    };
+    if let Some(m) = user_modes.iter().find(|m| ![0.0, 1.0, 2.0, 3.0].contains(*m)) {
+        return Err(plan_err(
+            Some("user_modes"),
+            format!("user mode {m} is not one of 0 (Hybrid), 1 (EV), 2 (E-Save), 3 (Charge)"),
+        ));
+    }
+    if let Some(s) = spec
+        .soc0_pct
+        .iter()
+        .find(|s| !(s.is_finite() && (0.0..=100.0).contains(*s)))
+    {
+        return Err(plan_err(
+            Some("soc0_pct"),
+            format!("initial SOC {s} % is outside 0..100"),
+        ));
+    }
+    let soc0: Vec<Option<f64>> = if spec.soc0_pct.is_empty() {
+        vec![None]
+    } else {
+        spec.soc0_pct.iter().map(|s| Some(*s)).collect()
+    };
+    let axis = |name: &str, a: &spec::Axis| a.values().map_err(|e| plan_err(Some(name), format!("`{name}`: {e}")));
+    // Ranges: sampled jointly; their ends stand for them in the checks.
+    let mut ranges: Vec<(String, bool, f64, f64)> = Vec::new();
+    let mut ends = |name: &str, a: &spec::Axis, table: bool| -> Result<Option<Vec<f64>>, PlanError> {
+        match a.range() {
+            None => Ok(None),
+            Some(Err(e)) => Err(plan_err(Some(name), format!("`{name}`: {e}"))),
+            Some(Ok((lo, hi))) => {
+                if spec.samples.is_none() {
+                    return Err(plan_err(
+                        Some(name),
+                        format!("`{name}` is a Range: say how to sample it, e.g. `samples: LatinHypercube(n: 100, seed: 1)`"),
+                    ));
+                }
+                ranges.push((name.to_string(), table, lo, hi));
+                Ok(Some(vec![lo, hi]))
+            }
+        }
+    };
+    // Per axis kind: the listed values (a case axis each) and the values
+    // the compiler checks (the lists, and each range's ends).
+    type Axes = Vec<(String, Vec<f64>)>;
+    let mut split = |name: &str, a: &spec::Axis, table: bool, listed: &mut Axes, checked: &mut Axes| {
+        match ends(name, a, table)? {
+            Some(e) => checked.push((name.to_string(), e)),
+            None => {
+                let v = axis(name, a)?;
+                checked.push((name.to_string(), v.clone()));
+                listed.push((name.to_string(), v));
+            }
+        }
+        Ok::<(), PlanError>(())
+    };
+    let (mut params, mut checked_params) = (Vec::new(), Vec::new());
+    for (name, a) in &spec.params {
+        split(name, a, false, &mut params, &mut checked_params)?;
+    }
+    let (mut tables, mut checked_tables) = (Vec::new(), Vec::new());
+    for (name, a) in &spec.table_scales {
+        if a.unit().is_some_and(|u| u != "1") {
+            return Err(plan_err(
+                Some(name),
+                format!(
+                    "table `{name}` is scaled by plain factors: its unit is \"1\", not \"{}\"",
+                    a.unit().unwrap_or("")
+                ),
+            ));
+        }
+        split(name, a, true, &mut tables, &mut checked_tables)?;
+    }
+    let samples = match &spec.samples {
+        None => Vec::new(),
+        Some(s) => {
+            let spec::Samples::LatinHypercube { n, .. } = s;
+            if ranges.is_empty() {
+                return Err(plan_err(
+                    Some("samples"),
+                    "`samples` given, but no axis is a Range".into(),
+                ));
+            }
+            if *n == 0 {
+                return Err(plan_err(
+                    Some("samples"),
+                    "a Latin hypercube of 0 points has no case".into(),
+                ));
+            }
+            s.unit_points(ranges.len())
+                .into_iter()
+                .map(|u| {
+                    let mut point: Spoint = (Vec::new(), Vec::new());
+                    for ((name, table, lo, hi), x) in ranges.iter().zip(u) {
+                        let v = lo + (hi - lo) * x;
+                        if *table { &mut point.1 } else { &mut point.0 }.push((name.clone(), v));
+                    }
+                    point
+                })
+                .collect()
+        }
+    };
+
+    Ok(CaseAxes {
+        user_modes,
+        soc0,
+        params,
+        tables,
+        checked_params,
+        checked_tables,
+        samples,
+    })
+}
+
+/// Every value of every param axis compiled on its own, through the compiler's checks.
+fn check_values(v: &VehicleInput, checked: &[(String, Vec<f64>)], dt: f64) -> Result<(), PlanError> {
+    for (name, values) in checked {
+        for x in values {
+            let mut cal = v.vehicle.spec.calibration.clone();
+            cal.params.insert(name.clone(), *x);
+            compile_with(v, &cal, dt).map_err(|e| {
+                plan_err(
+                    Some(name),
+                    format!("`{name}` = {x} does not compile for {}: {e}", v.label),
+                )
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// The plants vehicle `v` needs: one per road-load set of its cycles and
+/// start SOC; every cycle checked against the step and its gearbox.
+fn plants_of(
+    v: &VehicleInput,
+    cycles: &[CycleInput],
+    soc0: &[Option<f64>],
+    dt: f64,
+) -> Result<BTreeMap<(u8, usize), Plant>, PlanError> {
+    let mut by = BTreeMap::new();
+    for c in cycles {
+        let rl = road_load_for(&c.cycle);
+        let grid = Grid::new(&c.cycle, dt).map_err(|e| plan_err(Some(&c.label), format!("cycle {}: {e}", c.label)))?;
+        grid.check_gears(v.vehicle.spec.transmission.gear_ratios.len())
+            .map_err(|e| plan_err(Some(&c.label), format!("cycle {} on {}: {e}", c.label, v.label)))?;
+        for (si, s) in soc0.iter().enumerate() {
+            if by.contains_key(&(rl_code(rl), si)) {
+                continue;
+            }
+            let opts = PlantOptions {
+                road_load: rl,
+                soc0: s.map(|p| p / 100.0),
+                ambient_c: None,
+            };
+            let p = Plant::from_spec(&v.vehicle.spec, &opts)
+                .map_err(|e| plan_err(None, format!("vehicle {}: {e}", v.label)))?;
+            by.insert((rl_code(rl), si), p);
+        }
+    }
+    Ok(by)
 }
 
 /// `cal` with `params` (declared units) and the tables of `base` scaled.
