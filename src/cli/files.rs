@@ -18,3 +18,33 @@ pub fn load(path: &Path) -> miette::Result<Vehicle> {
     }
     Ok(v)
 }
+
+/// FNV-1a, 64 bit: a fingerprint of inputs (not a security hash), e.g. of a
+/// trace's strategy text or of everything a sweep reads.
+pub struct Fnv1a(pub u64);
+
+impl Fnv1a {
+    pub fn new() -> Fnv1a {
+        Fnv1a(0xcbf2_9ce4_8422_2325)
+    }
+
+    /// The hash of `bytes` alone.
+    pub fn of(bytes: &[u8]) -> u64 {
+        let mut h = Fnv1a::new();
+        h.bytes(bytes);
+        h.0
+    }
+
+    pub fn bytes(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0 ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+
+    /// `bytes` as one field: followed by a separator, so that ("ab", "c") and
+    /// ("a", "bc") differ.
+    pub fn field(&mut self, bytes: &[u8]) {
+        self.bytes(bytes);
+        self.bytes(&[0xff]);
+    }
+}

@@ -289,7 +289,7 @@ fn trace_metadata(
         a.vehicle.display(),
         setup.vehicle.spec.name,
         setup.strategy.name,
-        fnv1a64(setup.strategy.text.as_bytes()),
+        super::files::Fnv1a::of(setup.strategy.text.as_bytes()),
         grid.name(),
         grid.n,
         grid.dt_s,
@@ -298,11 +298,4 @@ fn trace_metadata(
             RoadLoadSet::Wltp => "WLTP",
         },
     )
-}
-
-/// FNV-1a, 64 bit: a fingerprint of the strategy text (not a security hash).
-fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3)
-    })
 }

@@ -119,20 +119,6 @@ fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     Ok((k, n))
 }
 
-/// FNV-1a, 64 bit, over every input of the sweep: a resumed or merged
-/// output must come from the same spec, vehicles, strategies and cycles.
-struct Fnv(u64);
-
-impl Fnv {
-    fn add(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.0 = (self.0 ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3);
-        }
-        // Field separator, so that ("ab", "c") and ("a", "bc") differ.
-        self.0 = (self.0 ^ 0xff).wrapping_mul(0x0100_0000_01b3);
-    }
-}
-
 /// The vehicles with their strategies and the cycles the spec names, and the fingerprint of them all.
 fn inputs(
     spec: &SweepSpec,
@@ -143,8 +129,10 @@ fn inputs(
         key: Some(key.to_string()),
         message,
     };
-    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
-    h.add(text.as_bytes());
+    // FNV-1a over every input: a resumed or merged output must come from
+    // the same spec, vehicles, strategies and cycles.
+    let mut h = super::files::Fnv1a::new();
+    h.field(text.as_bytes());
     let mut vehicles = Vec::new();
     for label in &spec.vehicles {
         let path = base.join(label);
@@ -154,8 +142,8 @@ fn inputs(
             None => vehicle.default_strategy_path(&path),
         };
         let strategy = super::files::read_source(&spath).map_err(|e| err(label, e.to_string()))?;
-        h.add(vehicle.file.text.as_bytes());
-        h.add(strategy.text.as_bytes());
+        h.field(vehicle.file.text.as_bytes());
+        h.field(strategy.text.as_bytes());
         vehicles.push(VehicleInput {
             label: label.clone(),
             vehicle,
@@ -197,10 +185,10 @@ fn inputs(
         };
         for (l, p) in files {
             let cycle = emsc::cycle::load(&p).map_err(|e| err(label, format!("cycle {l}: {e}")))?;
-            h.add(l.as_bytes());
+            h.field(l.as_bytes());
             for (t, v) in cycle.time_s.iter().zip(&cycle.speed_mps) {
-                h.add(&t.to_bits().to_le_bytes());
-                h.add(&v.to_bits().to_le_bytes());
+                h.field(&t.to_bits().to_le_bytes());
+                h.field(&v.to_bits().to_le_bytes());
             }
             cycles.push(CycleInput { label: l, cycle });
         }

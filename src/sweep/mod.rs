@@ -61,12 +61,8 @@ pub struct Plan {
     pub dt_s: f64,
     vehicles: Vec<VehicleInput>,
     cycles: Vec<CycleInput>,
-    user_modes: Vec<f64>,
-    soc0: Vec<Option<f64>>,
-    params: Vec<(String, Vec<f64>)>,
-    tables: Vec<(String, Vec<f64>)>,
-    /// Latin-hypercube points over the `Range` axes.
-    samples: Vec<Spoint>,
+    /// The case axes (each list, grid and the Latin-hypercube points).
+    axes: CaseAxes,
     /// Per vehicle: its strategy compiled with its own calibration (the
     /// declared params and tables, their units and prior data).
     base: Vec<Compiled>,
@@ -129,15 +125,7 @@ impl Plan {
         if cycles.is_empty() {
             return Err(plan_err(Some("cycles"), "no cycle to run".into()));
         }
-        let CaseAxes {
-            user_modes,
-            soc0,
-            params,
-            tables,
-            checked_params,
-            checked_tables,
-            samples,
-        } = case_axes(spec)?;
+        let axes = case_axes(spec)?;
         let mut base = Vec::new();
         let mut tunable = Vec::new();
         let mut notes = Vec::new();
@@ -145,26 +133,22 @@ impl Plan {
         for v in &vehicles {
             let compiled = compile_with(v, &v.vehicle.spec.calibration, spec.dt).map_err(|e| plan_err(None, e))?;
             check_names(v, &compiled, spec)?;
-            match tunable_compile(v, &compiled, &checked_params, &checked_tables, spec.dt) {
+            match tunable_compile(v, &compiled, &axes.checked_params, &axes.checked_tables, spec.dt) {
                 Ok(t) => tunable.push(Some(t)),
                 Err(why) => {
                     notes.push(format!("{}: every case compiles its strategy ({why})", v.label));
                     tunable.push(None);
                 }
             }
-            check_values(v, &checked_params, spec.dt)?;
-            plants.push(plants_of(v, &cycles, &soc0, spec.dt)?);
+            check_values(v, &axes.checked_params, spec.dt)?;
+            plants.push(plants_of(v, &cycles, &axes.soc0, spec.dt)?);
             base.push(compiled);
         }
         let plan = Plan {
             dt_s: spec.dt,
             vehicles,
             cycles,
-            user_modes,
-            soc0,
-            params,
-            tables,
-            samples,
+            axes,
             base,
             tunable,
             notes,
@@ -185,12 +169,12 @@ impl Plan {
         let mut r = vec![
             self.vehicles.len(),
             self.cycles.len(),
-            self.user_modes.len(),
-            self.soc0.len(),
+            self.axes.user_modes.len(),
+            self.axes.soc0.len(),
         ];
-        r.extend(self.params.iter().map(|(_, v)| v.len()));
-        r.extend(self.tables.iter().map(|(_, v)| v.len()));
-        r.push(self.samples.len().max(1));
+        r.extend(self.axes.params.iter().map(|(_, v)| v.len()));
+        r.extend(self.axes.tables.iter().map(|(_, v)| v.len()));
+        r.push(self.axes.samples.len().max(1));
         r
     }
 
@@ -227,20 +211,22 @@ impl Plan {
             *d = k % n.max(&1);
             k /= n.max(&1);
         }
-        let (np, nt) = (self.params.len(), self.tables.len());
+        let (np, nt) = (self.axes.params.len(), self.axes.tables.len());
         let mut params: Vec<(String, f64)> = self
+            .axes
             .params
             .iter()
             .zip(&digits[4..4 + np])
             .map(|((n, v), d)| (n.clone(), v[*d]))
             .collect();
         let mut table_scales: Vec<(String, f64)> = self
+            .axes
             .tables
             .iter()
             .zip(&digits[4 + np..4 + np + nt])
             .map(|((n, v), d)| (n.clone(), v[*d]))
             .collect();
-        if let Some((p, t)) = self.samples.get(digits[4 + np + nt]) {
+        if let Some((p, t)) = self.axes.samples.get(digits[4 + np + nt]) {
             params.extend(p.iter().cloned());
             table_scales.extend(t.iter().cloned());
         }
@@ -250,8 +236,8 @@ impl Plan {
             index: i,
             vehicle: digits[0],
             cycle: digits[1],
-            user_mode: self.user_modes[digits[2]],
-            soc0_pct: self.soc0[digits[3]],
+            user_mode: self.axes.user_modes[digits[2]],
+            soc0_pct: self.axes.soc0[digits[3]],
             params,
             table_scales,
         }
@@ -272,7 +258,7 @@ impl Plan {
                 )?,
                 _ => compile_with(v, &self.calibration(&case), self.dt_s)?.vm(),
             };
-            let si = self.soc0.iter().position(|s| *s == case.soc0_pct).unwrap_or(0);
+            let si = self.axes.soc0.iter().position(|s| *s == case.soc0_pct).unwrap_or(0);
             let plant = self.plants[case.vehicle]
                 .get(&(rl_code(road_load_for(&c.cycle)), si))
                 .ok_or("no plant for the case")?;
