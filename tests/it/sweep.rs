@@ -188,6 +188,24 @@ fn sweep_rows_mean_what_emsc_run_says() {
             "{r}"
         );
     }
+    // The CSV holds the rows' numbers exactly (the JSON is read back to the bit).
+    let csv = std::fs::read_to_string(out.join("cases.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for (line, r) in lines.zip(&rows) {
+        let cells: Vec<&str> = line.split(',').collect();
+        for k in [
+            "max_speed_error_kmh",
+            "fuel_g",
+            "co2_g_per_km",
+            "soc_end_pct",
+            "distance_km",
+        ] {
+            let i = header.iter().position(|h| *h == k).unwrap();
+            let x: f64 = cells[i].parse().unwrap();
+            assert_eq!(x.to_bits(), fig(r, k).to_bits(), "{k}: CSV {x}, JSON {}", fig(r, k));
+        }
+    }
     // Charge sustaining from 13 %: a higher SOC aim charges more by load-point
     // shift, so it ends higher and burns more fuel.
     for k_hys in [0.8, 0.85] {
