@@ -5,6 +5,7 @@
 //! parse → resolve/bind → units/types → causality order → lints → flat IR →
 //! bytecode → verify → VM; the VM drives the physics loop in `sim`.
 
+pub mod app;
 pub mod bytecode;
 pub mod compile;
 pub mod cycle;

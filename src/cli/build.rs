@@ -1,6 +1,6 @@
 //! `emsc build FILE [--vehicle V] [--emit ast|ir|bc] [--dt S]`: print a compiler stage.
 
-use super::files;
+use emsc::app::files;
 use emsc::diag::render_plain;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -36,7 +36,7 @@ pub fn main(a: BuildArgs) -> ExitCode {
         }
     };
     let veh = match &a.vehicle {
-        Some(p) => match files::load(p) {
+        Some(p) => match files::load(p, &mut |w| eprint!("{w}")) {
             Ok(v) => Some(v),
             Err(e) => {
                 eprintln!("{e:?}");

@@ -1,7 +1,7 @@
 //! `emsc check FILE… [--vehicle V] | --all [DIR]  [--format text|json] [--deny-warnings]`
 //! Exit status: 0 clean (or warnings only), 1 warnings with `--deny-warnings`, 2 errors.
 
-use super::files;
+use emsc::app::files;
 use emsc::diag::{render_plain, to_json, Severity};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -43,7 +43,7 @@ enum Format {
 /// or with `--all DIR` each vehicle file's own strategy against it.
 fn pairs(a: &CheckArgs) -> Result<Vec<(PathBuf, Option<emsc::setup::Vehicle>)>, ExitCode> {
     let load = |p: &std::path::Path| {
-        files::load(p).map_err(|e| {
+        files::load(p, &mut |w| eprint!("{w}")).map_err(|e| {
             eprintln!("{e:?}");
             ExitCode::from(2)
         })

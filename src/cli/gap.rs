@@ -1,9 +1,8 @@
 //! `emsc gap`: diagnose the sim-to-real gap on measured runs (docs/gap.md).
 
-use emsc::gap::{columns, import, Config, Input};
-use emsc::hcu::Controller;
+use emsc::app::gap::GapRequest;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -59,178 +58,23 @@ pub struct GapArgs {
     pub report: Option<PathBuf>,
 }
 
-fn fail(msg: impl std::fmt::Display) -> ExitCode {
-    eprintln!("error: {msg}");
-    ExitCode::from(1)
-}
-
-/// Files named directly, and the `.csv` / `.csv.gz` files of named folders (sorted).
-fn expand(paths: &[PathBuf]) -> miette::Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            let mut v: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| miette::miette!("{}: {e}", p.display()))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| {
-                    let n = f.to_string_lossy();
-                    n.ends_with(".csv") || n.ends_with(".csv.gz") || emsc::measured::mdf4::is_mdf4(f)
-                })
-                .collect();
-            if v.is_empty() {
-                return Err(miette::miette!(
-                    help = "a run folder holds the logs as *.csv, *.csv.gz or *.mf4",
-                    "{}: the folder holds no run",
-                    p.display()
-                ));
-            }
-            v.sort();
-            out.extend(v);
-        } else {
-            out.push(p.clone());
-        }
-    }
-    Ok(out)
-}
-
-/// A run argument `FILE@FROM:TO` (s; `TO` empty = to the end): the part of
-/// the run in that time window, e.g. the warm phases of a cold test as base.
-fn split_window(p: &Path) -> miette::Result<(PathBuf, Option<(f64, f64)>)> {
-    let s = p.to_string_lossy();
-    let Some((file, w)) = s.rsplit_once('@') else {
-        return Ok((p.to_path_buf(), None));
-    };
-    if Path::new(&*s).exists() {
-        return Ok((p.to_path_buf(), None));
-    }
-    let bad = || miette::miette!("{s}: expected FILE@FROM:TO with times in s (TO may be empty: to the end)");
-    let (a, b) = w.split_once(':').ok_or_else(bad)?;
-    let from: f64 = a.trim().parse().map_err(|_| bad())?;
-    let to: f64 = if b.trim().is_empty() {
-        f64::INFINITY
-    } else {
-        b.trim().parse().map_err(|_| bad())?
-    };
-    Ok((PathBuf::from(file), Some((from, to))))
-}
-
-pub fn load_runs(paths: &[PathBuf], map: &columns::ColumnMap, dt: f64) -> miette::Result<Vec<import::Run>> {
-    use rayon::prelude::*;
-    let mut plain = Vec::new();
-    let mut windows = Vec::new();
-    for p in paths {
-        match split_window(p)? {
-            (f, Some(w)) => windows.push((f, w)),
-            (f, None) => plain.push(f),
-        }
-    }
-    let files = expand(&plain)?;
-    let mut runs: Vec<import::Run> = files
-        .par_iter()
-        .map(|f| import::import(f, map, dt))
-        .collect::<Result<_, _>>()?;
-    for (f, (a, b)) in windows {
-        runs.push(import::import(&f, map, dt)?.window(a, b)?);
-    }
-    Ok(runs)
-}
-
-/// The import warnings of every run, each once (the windows of one file
-/// share its warnings), on stderr.
-pub fn print_warnings<'a>(runs: impl Iterator<Item = &'a import::Run>) {
-    let mut seen = std::collections::BTreeSet::new();
-    for w in runs.flat_map(|r| &r.warnings) {
-        if seen.insert(w.as_str()) {
-            eprintln!("warning: {w}");
-        }
-    }
-}
-
-/// Read and parse a column map.
-pub fn load_map(path: &Path) -> miette::Result<columns::ColumnMap> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| miette::miette!("cannot read column map `{}`: {e}", path.display()))?;
-    Ok(columns::parse(&path.display().to_string(), &text)?)
-}
-
 pub fn main(a: GapArgs) -> ExitCode {
-    let map = match load_map(&a.columns) {
-        Ok(m) => m,
-        Err(e) => {
-            eprintln!("{e:?}");
-            return ExitCode::from(1);
-        }
-    };
-    // The strategy, compiled once; each replay gets its own VM (and plant).
-    let setup = match super::strategy::setup_at_suited_step(&a.vehicle, a.strategy.as_deref(), a.dt) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("{e:?}");
-            return ExitCode::from(1);
-        }
-    };
-    let dt = setup.compiled.chunk.dt_s;
-    let (spec, compiled) = (&setup.vehicle.spec, &setup.compiled);
-    let chunk = compiled.chunk.clone();
-    let make = move || -> Box<dyn Controller> {
-        Box::new(emsc::vm::Vm::new(chunk.clone()).unwrap_or_else(|e| unreachable!("verified chunk: {e}")))
-    };
-    let strategy_effect = a.effects == "all" || a.effects.split(',').any(|n| n.trim() == "strategy");
-    let effects: Vec<emsc::gap::EffectId> = if a.effects == "all" {
-        emsc::gap::effects::selectable()
-    } else {
-        let mut ids = Vec::new();
-        for n in a
-            .effects
-            .split(',')
-            .map(str::trim)
-            .filter(|s| !s.is_empty() && *s != "strategy")
-        {
-            match emsc::gap::EffectId::from_name(n) {
-                Some(id) => ids.push(id),
-                None => {
-                    return fail(format!(
-                        "--effects: unknown effect `{n}`; the catalogue has: {}, strategy",
-                        emsc::gap::effects::names().join(", ")
-                    ))
-                }
-            }
-        }
-        ids
-    };
-    let runs = (|| -> miette::Result<_> {
-        Ok((
-            load_runs(&a.base, &map, dt)?,
-            load_runs(&a.target, &map, dt)?,
-            load_runs(&a.holdout, &map, dt)?,
-        ))
-    })();
-    let (base, target, holdout) = match runs {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("{e:?}");
-            return ExitCode::from(1);
-        }
-    };
-    print_warnings(base.iter().chain(&target).chain(&holdout));
-    let cfg = Config {
-        effects,
-        known_aux: a.known_input,
+    let req = GapRequest {
+        vehicle: a.vehicle,
+        strategy: a.strategy,
+        columns: a.columns,
+        base: a.base,
+        target: a.target,
+        holdout: a.holdout,
+        effects: a.effects,
+        known_input: a.known_input,
         measured_split: a.measured_split,
-        strategy_effect,
-        ..Config::default()
+        dt: a.dt,
     };
-    let input = Input {
-        spec,
-        make: &make,
-        base,
-        target,
-        holdout,
-    };
-    let report = match emsc::gap::diagnose_with(&input, &cfg, Some(&setup)) {
+    let report = match emsc::app::gap::diagnose(&req, &mut |w| eprint!("{w}")) {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("{:?}", miette::Report::new(e));
+            eprintln!("{e:?}");
             return ExitCode::from(1);
         }
     };
@@ -238,7 +82,8 @@ pub fn main(a: GapArgs) -> ExitCode {
         if let Err(e) = std::fs::create_dir_all(dir)
             .and_then(|_| std::fs::write(dir.join("index.html"), emsc::gap::html::page(&report)))
         {
-            return fail(format!("cannot write report into `{}`: {e}", dir.display()));
+            eprintln!("error: cannot write report into `{}`: {e}", dir.display());
+            return ExitCode::from(1);
         }
     }
     let out = match a.format {

@@ -1,8 +1,9 @@
 //! `emsc identify`: fit a strategy's free calibration (`fit`) to measured
 //! runs by open-loop replay, write the identified strategy (docs/identify.md).
 
-use super::gap::{load_map, load_runs, print_warnings, Format};
-use emsc::identify::{self, Agreement, Input, Report};
+use super::gap::Format;
+use emsc::app::identify::IdentifyRequest;
+use emsc::identify::{self, Agreement, Report};
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::PathBuf;
@@ -175,21 +176,28 @@ pub fn main(a: IdentifyArgs) -> ExitCode {
 }
 
 fn run(a: IdentifyArgs) -> miette::Result<()> {
-    let map = load_map(&a.columns)?;
-    let setup = super::strategy::setup_at_suited_step(&a.vehicle, Some(&a.strategy), a.dt)?;
-    let dt = setup.compiled.chunk.dt_s;
-    let fit = load_runs(&a.runs, &map, dt)?;
-    let holdout = load_runs(&a.holdout, &map, dt)?;
-    print_warnings(fit.iter().chain(&holdout));
+    let req = IdentifyRequest {
+        strategy: a.strategy,
+        vehicle: a.vehicle,
+        columns: a.columns,
+        runs: a.runs,
+        holdout: a.holdout,
+        held_out_windows: a.held_out_windows,
+        dt: a.dt,
+    };
+    let warn = &mut |w: &str| eprint!("{w}");
     if a.replay_only {
-        let mut all = fit;
-        all.extend(holdout);
-        let (each, pooled) = identify::replay_runs(&setup, &all)?;
+        let emsc::app::identify::Replay {
+            runs: each,
+            pooled,
+            strategy,
+            vehicle,
+        } = emsc::app::identify::replay(&req, warn)?;
         let out = match a.format {
             Format::Json => serde_json::to_string_pretty(&serde_json::json!({ "runs": each.iter().map(|(n, g)| serde_json::json!({"name": n, "agreement": g})).collect::<Vec<_>>(), "pooled": pooled }))
                 .map_err(|e| miette::miette!("{e}"))?,
             Format::Text => {
-                let mut o = format!("replay of {} on {} (open loop)\n", setup.strategy.name, setup.vehicle.file.name);
+                let mut o = format!("replay of {strategy} on {vehicle} (open loop)\n");
                 for (n, g) in &each {
                     line(&mut o, n, g);
                 }
@@ -200,28 +208,7 @@ fn run(a: IdentifyArgs) -> miette::Result<()> {
         let _ = std::io::stdout().write_all(out.as_bytes());
         return Ok(());
     }
-    let mut windows = Vec::new();
-    for w in &a.held_out_windows {
-        let bad = || miette::miette!("--held-out-windows {w}: expected FROM:TO in s (TO may be empty: to the end)");
-        let (x, y) = w.split_once(':').ok_or_else(bad)?;
-        let from: f64 = x.trim().parse().map_err(|_| bad())?;
-        let to: f64 = if y.trim().is_empty() {
-            f64::INFINITY
-        } else {
-            y.trim().parse().map_err(|_| bad())?
-        };
-        if !(from.is_finite() && to > from) {
-            return Err(bad());
-        }
-        windows.push((from, to));
-    }
-    let found = identify::identify(&Input {
-        setup: &setup,
-        fit: &fit,
-        holdout: &holdout,
-        held_windows: &windows,
-        held_steps: &[],
-    })?;
+    let found = emsc::app::identify::identify(&req, warn)?;
     if let Some(dir) = &a.report {
         std::fs::create_dir_all(dir)
             .and_then(|_| {

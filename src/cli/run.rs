@@ -1,10 +1,10 @@
 //! `emsc run VEHICLE --cycle C`: one simulation, a summary on stdout, the
 //! trace as CSV on request.
 
+use emsc::app::run::RunRequest;
 use emsc::hcu::Controller;
-use emsc::setup::SetupOptions;
 use emsc::sim::trace::{CsvRows, Trace};
-use emsc::sim::{PlantOptions, RoadLoadSet, SimOptions, Simulation};
+use emsc::sim::{RoadLoadSet, SimOptions, Simulation};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -79,57 +79,35 @@ fn report(e: impl Into<miette::Report>) -> ExitCode {
 }
 
 pub fn main(a: RunArgs) -> ExitCode {
-    if let Err(e) = super::check_step(a.dt) {
-        return report(e);
-    }
     let name = a.vehicle.display().to_string();
-    let vehicle = match super::files::load(&a.vehicle) {
-        Ok(v) => v,
-        Err(e) => return report(e),
+    let req = RunRequest {
+        vehicle: a.vehicle.clone(),
+        cycle: a.cycle.clone(),
+        strategy: a.strategy.clone(),
+        soc0_pct: a.soc0,
+        dt: a.dt,
+        road_load: a.road_load.map(|r| match r {
+            RoadLoadArg::Nedc => RoadLoadSet::Nedc,
+            RoadLoadArg::Wltp => RoadLoadSet::Wltp,
+        }),
     };
-    let cycle = match emsc::cycle::load(&a.cycle) {
-        Ok(c) => c,
+    let prepared = match emsc::app::run::prepare(&req, &mut |w| eprint!("{w}")) {
+        Ok(p) => p,
         Err(e) => return report(e),
     };
     // The run walks the cycle's grid: no stored resampling, so its memory
     // does not grow with the number of steps.
-    let grid = match emsc::cycle::Grid::new(&cycle, a.dt) {
+    let grid = match prepared.grid() {
         Ok(g) => g,
         Err(e) => return report(e),
     };
-    let road_load = match a.road_load {
-        Some(RoadLoadArg::Nedc) => RoadLoadSet::Nedc,
-        Some(RoadLoadArg::Wltp) => RoadLoadSet::Wltp,
-        None if grid.name().eq_ignore_ascii_case("nedc") => RoadLoadSet::Nedc,
-        None => RoadLoadSet::Wltp,
-    };
-    if let Some(s) = a.soc0 {
-        if !(s.is_finite() && (0.0..=100.0).contains(&s)) {
-            return report(miette::miette!("--soc0 {s} % is outside 0..100"));
-        }
-    }
-    let opts = SetupOptions {
-        dt_s: a.dt,
-        plant: PlantOptions {
-            road_load,
-            soc0: a.soc0.map(|p| p / 100.0),
-            ambient_c: None,
-        },
-        overrides: Default::default(),
-    };
-    let setup = match super::strategy::setup(vehicle, &a.vehicle, a.strategy.as_deref(), &opts) {
-        Ok(s) => s,
-        Err(e) => return report(e),
-    };
+    let (setup, cycle, road_load) = (&prepared.setup, &prepared.cycle, prepared.road_load);
     let spec = &setup.vehicle.spec;
-    if let Err(e) = grid.check_gears(spec.transmission.gear_ratios.len()) {
-        return report(e);
-    }
     let plant = &setup.plant;
     let mut vm = setup.controller();
     let ctrl: &mut dyn Controller = &mut vm;
     if a.procedure == Procedure::WltpOvc {
-        return wltp_ovc(&a, &name, spec, plant, &cycle, ctrl);
+        return wltp_ovc(&a, &name, spec, plant, cycle, ctrl);
     }
     // The trace is streamed to its file; only the HTML page keeps one in
     // memory (it plots it).
@@ -146,7 +124,7 @@ pub fn main(a: RunArgs) -> ExitCode {
     let csv = match &a.trace {
         Some(path) => {
             let every = usize::try_from(a.trace_every).unwrap_or(usize::MAX);
-            match open_trace(path, &trace_metadata(&a, &setup, &grid, road_load), plant, every) {
+            match open_trace(path, &trace_metadata(&a, setup, &grid, road_load), plant, every) {
                 Ok(w) => Some(w),
                 Err(e) => return report(miette::miette!("cannot write trace `{}`: {e}", path.display())),
             }
@@ -165,16 +143,10 @@ pub fn main(a: RunArgs) -> ExitCode {
     let checks = r.summary.checks();
     let out = match a.format {
         Format::Text => r.summary.to_text(),
-        Format::Json => {
-            let mut v = match serde_json::to_value(&r.summary) {
-                Ok(v) => v,
-                Err(e) => return report(miette::miette!("{e}")),
-            };
-            if let (Some(m), Ok(c)) = (v.as_object_mut(), serde_json::to_value(&checks)) {
-                m.insert("checks".into(), c);
-            }
-            serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
-        }
+        Format::Json => match emsc::app::run::summary_json(&r) {
+            Ok(v) => serde_json::to_string_pretty(&v).unwrap_or_default() + "\n",
+            Err(e) => return report(e),
+        },
     };
     let _ = std::io::stdout().write_all(out.as_bytes());
     if let Some(path) = &a.trace {
@@ -289,7 +261,7 @@ fn trace_metadata(
         a.vehicle.display(),
         setup.vehicle.spec.name,
         setup.strategy.name,
-        super::files::Fnv1a::of(setup.strategy.text.as_bytes()),
+        emsc::app::files::Fnv1a::of(setup.strategy.text.as_bytes()),
         grid.name(),
         grid.n,
         grid.dt_s,

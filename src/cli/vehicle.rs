@@ -1,7 +1,7 @@
 //! `emsc vehicle maps V.ron [--check]` and `emsc vehicle check V.ron`: write
 //! and check a vehicle file without the source tree (docs/vehicle.md).
 
-use super::files::read_source;
+use emsc::app::files::read_source;
 use emsc::vehicle::maps::{regenerate, Regenerated};
 use emsc::vehicle::VehicleSpec;
 use std::path::{Path, PathBuf};
@@ -89,7 +89,7 @@ fn maps(path: &Path, check_only: bool) -> miette::Result<ExitCode> {
 }
 
 fn check(path: &Path, strategy: Option<&Path>, dt: f64) -> miette::Result<ExitCode> {
-    let setup = super::strategy::setup_at_suited_step(path, strategy, Some(dt))?;
+    let setup = emsc::app::strategy::setup_at_suited_step(path, strategy, Some(dt), &mut |w| eprint!("{w}"))?;
     let name = path.display();
     let mut warnings = setup.warnings().len();
     if setup.vehicle.spec.generate.is_some() {

@@ -56,6 +56,14 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "identify", "measured", "plot", "setup", "sim", "vehicle", "cycle", "physics", "diag", "units", "hcu",
         ],
     ),
+    // The commands as library calls (files read, results returned): the
+    // top of the library, under the CLI and the Python package.
+    (
+        "app",
+        &[
+            "gap", "identify", "sweep", "measured", "setup", "compile", "sim", "cycle", "vm", "hcu", "diag", "vehicle",
+        ],
+    ),
     // Strategy identification: the compiled program (its free values and
     // spans) replayed on logs imported by `gap::import`.
     (

@@ -1,29 +1,31 @@
-//! A vehicle and its strategy, set up through `emsc::setup`, with the
+//! A vehicle and its strategy, set up through `crate::setup`, with the
 //! strategy's diagnostics rendered against both files.
 
 use super::files::read_source;
-use emsc::diag::render_plain;
-use emsc::setup::{Setup, SetupError, SetupOptions, Vehicle};
+use super::Warn;
+use crate::diag::render_plain;
+use crate::setup::{Setup, SetupError, SetupOptions, Vehicle};
 use std::path::Path;
 
 /// Set up `vehicle` (read from `vehicle_path`) with its default strategy
 /// (its `strategy` field, relative to the vehicle file) or
-/// `strategy_override`. Warnings go to stderr; errors come back rendered,
+/// `strategy_override`. Warnings go to `warn`; errors come back rendered,
 /// all of them.
 pub fn setup(
     vehicle: Vehicle,
     vehicle_path: &Path,
     strategy_override: Option<&Path>,
     opts: &SetupOptions,
+    warn: Warn,
 ) -> miette::Result<Setup> {
     let default_path = vehicle.default_strategy_path(vehicle_path);
     let src = read_source(strategy_override.unwrap_or(&default_path))?;
     // Kept for rendering the diagnostics: `load` takes the vehicle.
     let vfile = vehicle.file.clone();
-    match emsc::setup::load(vehicle, src.clone(), opts) {
+    match crate::setup::load(vehicle, src.clone(), opts) {
         Ok(s) => {
             for w in s.warnings() {
-                eprint!("{}", render_plain(w, &s.strategy, Some(&s.vehicle.file), 80));
+                warn(&render_plain(w, &s.strategy, Some(&s.vehicle.file), 80));
             }
             Ok(s)
         }
@@ -47,13 +49,14 @@ pub fn setup(
 /// [`setup`] at the step `dt` when given (checked against the model's
 /// range); else at the step that suits the strategy: the largest of
 /// 0.5, 0.2, 0.1, … s that gives its shortest timer at least three steps
-/// (`emsc::compile::suited_step`), said on stderr.
+/// (`crate::compile::suited_step`), said through `warn` as a note.
 pub fn setup_at_suited_step(
     vehicle_path: &Path,
     strategy_override: Option<&Path>,
     dt: Option<f64>,
+    warn: Warn,
 ) -> miette::Result<Setup> {
-    let vehicle = super::files::load(vehicle_path)?;
+    let vehicle = super::files::load(vehicle_path, warn)?;
     let dt = match dt {
         Some(dt) => {
             super::check_step(dt)?;
@@ -65,7 +68,7 @@ pub fn setup_at_suited_step(
                 .map(Path::to_path_buf)
                 .unwrap_or_else(|| vehicle.default_strategy_path(vehicle_path));
             let src = read_source(&path)?;
-            let probe = emsc::setup::load(
+            let probe = crate::setup::load(
                 vehicle.clone(),
                 src,
                 &SetupOptions {
@@ -75,12 +78,12 @@ pub fn setup_at_suited_step(
             );
             match probe {
                 Ok(s) => {
-                    let (dt, shortest) = emsc::compile::suited_step(&s.compiled.program, 0.5);
+                    let (dt, shortest) = crate::compile::suited_step(&s.compiled.program, 0.5);
                     if let Some(t) = shortest {
-                        eprintln!(
-                            "note: --dt not given: {dt} s, so that the strategy's shortest timer ({t} s) spans at least {} steps",
-                            emsc::compile::STEPS_PER_TIMER
-                        );
+                        warn(&format!(
+                            "note: --dt not given: {dt} s, so that the strategy's shortest timer ({t} s) spans at least {} steps\n",
+                            crate::compile::STEPS_PER_TIMER
+                        ));
                     }
                     dt
                 }
@@ -97,5 +100,6 @@ pub fn setup_at_suited_step(
             dt_s: dt,
             ..Default::default()
         },
+        warn,
     )
 }

@@ -1,7 +1,8 @@
 //! Reading the files a command names: sources and vehicles.
 
-use emsc::diag::SourceFile;
-use emsc::setup::Vehicle;
+use super::Warn;
+use crate::diag::SourceFile;
+use crate::setup::Vehicle;
 use std::path::Path;
 
 pub fn read_source(path: &Path) -> miette::Result<SourceFile> {
@@ -9,12 +10,12 @@ pub fn read_source(path: &Path) -> miette::Result<SourceFile> {
     Ok(SourceFile::new(path.display().to_string(), text))
 }
 
-/// Read, parse and validate a vehicle file.
-pub fn load(path: &Path) -> miette::Result<Vehicle> {
+/// Read, parse and validate a vehicle file; its plausibility warnings go to `warn`.
+pub fn load(path: &Path, warn: Warn) -> miette::Result<Vehicle> {
     let file = read_source(path)?;
     let v = Vehicle::parse(file).map_err(miette::Report::new)?;
-    for w in emsc::vehicle::load::warnings(&v.file.name, &v.file.text, &v.spec) {
-        eprintln!("warning: {w}");
+    for w in crate::vehicle::load::warnings(&v.file.name, &v.file.text, &v.spec) {
+        warn(&format!("warning: {w}\n"));
     }
     Ok(v)
 }
@@ -22,6 +23,12 @@ pub fn load(path: &Path) -> miette::Result<Vehicle> {
 /// FNV-1a, 64 bit: a fingerprint of inputs (not a security hash), e.g. of a
 /// trace's strategy text or of everything a sweep reads.
 pub struct Fnv1a(pub u64);
+
+impl Default for Fnv1a {
+    fn default() -> Fnv1a {
+        Fnv1a::new()
+    }
+}
 
 impl Fnv1a {
     pub fn new() -> Fnv1a {

@@ -1,0 +1,85 @@
+//! `emsc run` as a call: a vehicle, its strategy and a cycle read and set
+//! up at the step, the cycle's grid checked against the gearbox; the run's
+//! summary in the CLI's JSON form.
+
+use super::Warn;
+use crate::cycle::{Cycle, Grid};
+use crate::setup::{Setup, SetupOptions};
+use crate::sim::{PlantOptions, RoadLoadSet, SimResult};
+use std::path::PathBuf;
+
+/// What `emsc run` is asked (a single run; docs/outputs.md).
+#[derive(Clone, Debug)]
+pub struct RunRequest {
+    pub vehicle: PathBuf,
+    /// A bundled cycle name or a CSV / MDF4 file.
+    pub cycle: String,
+    /// Instead of the vehicle's default strategy.
+    pub strategy: Option<PathBuf>,
+    /// Initial displayed SOC, %; `None`: the vehicle's.
+    pub soc0_pct: Option<f64>,
+    pub dt: f64,
+    /// `None`: NEDC's for the NEDC, WLTP's otherwise.
+    pub road_load: Option<RoadLoadSet>,
+}
+
+/// A run ready to go: its setup and its cycle (whose grid at the step
+/// [`Prepared::grid`] gives).
+pub struct Prepared {
+    pub setup: Setup,
+    pub cycle: Cycle,
+    pub road_load: RoadLoadSet,
+}
+
+impl Prepared {
+    /// The cycle's grid at the run's step (checked when prepared).
+    pub fn grid(&self) -> miette::Result<Grid<'_>> {
+        Ok(Grid::new(&self.cycle, self.setup.compiled.chunk.dt_s)?)
+    }
+}
+
+/// Reads and checks everything a run needs, in the CLI's order (so the
+/// first error is the CLI's): the step, the vehicle, the cycle and its
+/// grid, the SOC, the strategy, the cycle's gears against the gearbox.
+pub fn prepare(r: &RunRequest, warn: Warn) -> miette::Result<Prepared> {
+    super::check_step(r.dt)?;
+    let vehicle = super::files::load(&r.vehicle, warn)?;
+    let cycle = crate::cycle::load(&r.cycle)?;
+    let grid = Grid::new(&cycle, r.dt)?;
+    let road_load = match r.road_load {
+        Some(x) => x,
+        None if grid.name().eq_ignore_ascii_case("nedc") => RoadLoadSet::Nedc,
+        None => RoadLoadSet::Wltp,
+    };
+    if let Some(s) = r.soc0_pct {
+        if !(s.is_finite() && (0.0..=100.0).contains(&s)) {
+            return Err(miette::miette!("--soc0 {s} % is outside 0..100"));
+        }
+    }
+    let opts = SetupOptions {
+        dt_s: r.dt,
+        plant: PlantOptions {
+            road_load,
+            soc0: r.soc0_pct.map(|p| p / 100.0),
+            ambient_c: None,
+        },
+        overrides: Default::default(),
+    };
+    let setup = super::strategy::setup(vehicle, &r.vehicle, r.strategy.as_deref(), &opts, warn)?;
+    grid.check_gears(setup.vehicle.spec.transmission.gear_ratios.len())?;
+    Ok(Prepared {
+        setup,
+        cycle,
+        road_load,
+    })
+}
+
+/// The run's summary with its checks, as `emsc run --format json` prints it.
+pub fn summary_json(r: &SimResult) -> miette::Result<serde_json::Value> {
+    let mut v = serde_json::to_value(&r.summary).map_err(|e| miette::miette!("{e}"))?;
+    let c = serde_json::to_value(r.summary.checks()).map_err(|e| miette::miette!("{e}"))?;
+    if let Some(m) = v.as_object_mut() {
+        m.insert("checks".into(), c);
+    }
+    Ok(v)
+}
