@@ -114,6 +114,14 @@ pub const NAMES: [&str; col::N] = [
     "p2_torque_req_nm",
 ];
 
+/// Each column's unit, in [`NAMES`] order, as `docs/outputs.md` gives it
+/// (`0/1` a flag, `0–1` a fraction, `–` a count, `name` the mode's name).
+pub const UNITS: [&str; col::N] = [
+    "s", "km/h", "km/h", "%", "–", "N·m", "0/1", "rpm", "N·m", "°C", "N·m", "N·m", "A", "V", "W", "kWh", "%", "g/s",
+    "g/s", "name", "N·m", "N·m", "0–1", "0–1", "0/1", "0/1", "rpm", "rpm", "W", "W", "V", "Ω", "W", "°C", "%", "W",
+    "W", "m/s²", "m", "°C", "°C", "0/1", "0–1", "N·m", "N·m", "N·m",
+];
+
 /// Which machine columns a vehicle shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MachineColumns {
@@ -246,6 +254,17 @@ pub fn header(machines: MachineColumns) -> Vec<&'static str> {
         }
     }
     h
+}
+
+/// The unit of each column of [`header`], in the same order.
+pub fn units(machines: MachineColumns) -> Vec<&'static str> {
+    let mut u = Vec::with_capacity(col::N);
+    for (i, x) in UNITS.iter().enumerate() {
+        if !(matches!(machines, MachineColumns::Single { .. }) && i == col::P2_TORQUE_NM) {
+            u.push(*x);
+        }
+    }
+    u
 }
 
 /// The CSV header line.

@@ -72,9 +72,10 @@ fn vehicle_md_plausible_ranges_match_the_validator() {
     );
 }
 
-/// docs/outputs.md describes every trace column.
+/// docs/outputs.md describes every trace column, each with the unit
+/// `trace::UNITS` gives it (what the Python package hands out with the arrays).
 #[test]
-fn outputs_md_names_every_trace_column() {
+fn outputs_md_names_every_trace_column_with_its_unit() {
     let doc = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/outputs.md")).unwrap();
     let missing: Vec<&str> = emsc::sim::trace::NAMES
         .iter()
@@ -85,6 +86,10 @@ fn outputs_md_names_every_trace_column() {
         missing.is_empty(),
         "docs/outputs.md does not name the trace columns {missing:?}"
     );
+    for (i, (n, u)) in emsc::sim::trace::NAMES.iter().zip(emsc::sim::trace::UNITS).enumerate() {
+        let row = format!("| {i} | `{n}` | {u} |");
+        assert!(doc.contains(&row), "docs/outputs.md has no row `{row}`");
+    }
 }
 
 /// The trace file written by `emsc run --trace` starts with the metadata
