@@ -386,19 +386,13 @@ fn case_axes(spec: &SweepSpec) -> Result<CaseAxes, PlanError> {
     let samples = match &spec.samples {
         None => Vec::new(),
         Some(s) => {
-            let spec::Samples::LatinHypercube { n, .. } = s;
             if ranges.is_empty() {
                 return Err(plan_err(
                     Some("samples"),
                     "`samples` given, but no axis is a Range".into(),
                 ));
             }
-            if *n == 0 {
-                return Err(plan_err(
-                    Some("samples"),
-                    "a Latin hypercube of 0 points has no case".into(),
-                ));
-            }
+            s.check(ranges.len()).map_err(|m| plan_err(Some("samples"), m))?;
             s.unit_points(ranges.len())
                 .into_iter()
                 .map(|u| {

@@ -41,37 +41,87 @@ pub enum Samples {
     /// `n` points, each axis cut into `n` equal strata and each stratum
     /// used once (McKay's Latin hypercube), from a seeded generator.
     LatinHypercube { n: usize, seed: u64 },
+    /// The first `n` points of an Owen-scrambled Sobol sequence (Burley's
+    /// hash-based scrambling, `sobol_burley`), the scramble chosen by the
+    /// seed: low-discrepancy, and balanced in every dimension at each power
+    /// of two of `n`. At most 2^16 points, 256 ranges, seeds < 2^32.
+    Sobol { n: usize, seed: u64 },
 }
 
+/// Limits of the Sobol generator (`sobol_burley`).
+pub const SOBOL_MAX_POINTS: usize = 1 << 16;
+pub const SOBOL_MAX_DIMS: usize = sobol_burley::NUM_DIMENSIONS as usize;
+
 impl Samples {
-    /// The points: `dims` coordinates each in [0, 1), reproducible from the
-    /// seed on any machine and version (SplitMix64, written out here, so
-    /// that no crate update moves the points).
-    pub fn unit_points(&self, dims: usize) -> Vec<Vec<f64>> {
-        let Samples::LatinHypercube { n, seed } = *self;
-        let mut state = seed;
-        let mut next = move || {
-            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            z ^ (z >> 31)
-        };
-        let mut pts = vec![vec![0.0; dims]; n];
-        for d in 0..dims {
-            // A random permutation of the strata (Fisher-Yates).
-            let mut perm: Vec<usize> = (0..n).collect();
-            for i in (1..n).rev() {
-                let j = (next() % (i as u64 + 1)) as usize;
-                perm.swap(i, j);
-            }
-            for (j, p) in pts.iter_mut().enumerate() {
-                let u = (next() >> 11) as f64 / (1u64 << 53) as f64;
-                p[d] = (perm[j] as f64 + u) / n as f64;
-            }
+    pub fn n(&self) -> usize {
+        match *self {
+            Samples::LatinHypercube { n, .. } | Samples::Sobol { n, .. } => n,
         }
-        pts
     }
+
+    /// Why these samples cannot be drawn over `dims` ranges, if they cannot.
+    pub fn check(&self, dims: usize) -> Result<(), String> {
+        match *self {
+            Samples::LatinHypercube { n: 0, .. } => Err("a Latin hypercube of 0 points has no case".into()),
+            Samples::Sobol { n: 0, .. } => Err("a Sobol sample of 0 points has no case".into()),
+            Samples::Sobol { n, .. } if n > SOBOL_MAX_POINTS => Err(format!(
+                "a Sobol sample has at most {SOBOL_MAX_POINTS} points (2^16), not {n}: use LatinHypercube for more"
+            )),
+            Samples::Sobol { .. } if dims > SOBOL_MAX_DIMS => Err(format!(
+                "a Sobol sample covers at most {SOBOL_MAX_DIMS} ranges, not {dims}"
+            )),
+            Samples::Sobol { seed, .. } if seed > u64::from(u32::MAX) => {
+                Err(format!("a Sobol seed is below 2^32 ({}), not {seed}", 1u64 << 32))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// The points: `dims` coordinates each in [0, 1), reproducible from the
+    /// seed on any machine (the Latin hypercube's SplitMix64 is written out
+    /// here, the Sobol generator's version is pinned by Cargo.lock).
+    /// [`Samples::check`] first: out of its limits there are no points.
+    pub fn unit_points(&self, dims: usize) -> Vec<Vec<f64>> {
+        if self.check(dims).is_err() {
+            return Vec::new();
+        }
+        match *self {
+            Samples::LatinHypercube { n, seed } => latin_hypercube(n, seed, dims),
+            Samples::Sobol { n, seed } => (0..n)
+                .map(|i| {
+                    (0..dims)
+                        // Within the checked limits: i < 2^16, d < 256, seed < 2^32.
+                        .map(|d| f64::from(sobol_burley::sample(i as u32, d as u32, seed as u32)))
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+}
+
+fn latin_hypercube(n: usize, seed: u64, dims: usize) -> Vec<Vec<f64>> {
+    let mut state = seed;
+    let mut next = move || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    };
+    let mut pts = vec![vec![0.0; dims]; n];
+    for d in 0..dims {
+        // A random permutation of the strata (Fisher-Yates).
+        let mut perm: Vec<usize> = (0..n).collect();
+        for i in (1..n).rev() {
+            let j = (next() % (i as u64 + 1)) as usize;
+            perm.swap(i, j);
+        }
+        for (j, p) in pts.iter_mut().enumerate() {
+            let u = (next() >> 11) as f64 / (1u64 << 53) as f64;
+            p[d] = (perm[j] as f64 + u) / n as f64;
+        }
+    }
+    pts
 }
 
 fn default_dt() -> f64 {
@@ -235,6 +285,32 @@ mod tests {
             pts.iter().map(|p| (p[0] * 50.0) as usize).collect::<Vec<_>>(),
             pts.iter().map(|p| (p[1] * 50.0) as usize).collect::<Vec<_>>()
         );
+    }
+
+    #[test]
+    fn a_sobol_sample_is_balanced_at_powers_of_two_and_repeats_from_its_seed() {
+        let s = Samples::Sobol { n: 64, seed: 3 };
+        let pts = s.unit_points(4);
+        assert_eq!(pts.len(), 64);
+        // (0, m, s)-net property per dimension: each of 64 equal strata holds one point.
+        for d in 0..4 {
+            let mut strata: Vec<usize> = pts.iter().map(|p| (p[d] * 64.0) as usize).collect();
+            strata.sort_unstable();
+            assert_eq!(strata, (0..64).collect::<Vec<_>>(), "dimension {d}");
+        }
+        // And jointly in two dimensions: 8 × 8 cells, one point each.
+        let mut cells: Vec<usize> = pts
+            .iter()
+            .map(|p| (p[0] * 8.0) as usize * 8 + (p[1] * 8.0) as usize)
+            .collect();
+        cells.sort_unstable();
+        assert_eq!(cells, (0..64).collect::<Vec<_>>());
+        assert_eq!(pts, s.unit_points(4));
+        assert_ne!(pts, Samples::Sobol { n: 64, seed: 4 }.unit_points(4));
+        assert!(Samples::Sobol { n: 1 << 17, seed: 0 }.check(2).is_err());
+        assert!(Samples::Sobol { n: 8, seed: 0 }.check(257).is_err());
+        assert!(Samples::Sobol { n: 8, seed: 1 << 40 }.check(2).is_err());
+        assert!(Samples::Sobol { n: 8, seed: 1 << 40 }.unit_points(2).is_empty());
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Vehicle 1 (48 V P0 mild hybrid) with its `.ems` strategy (`docs/strategies.md` §1).
 
-use crate::common::vehicles::{run_vm, RunOpts};
+use crate::common::vehicles::{mutant, run_vm, RunOpts};
+use emsc::diag::SourceFile;
 use emsc::sim::trace::col;
 
 /// The strategy's charge-sustaining SOC target over speed (strategies/v1_p0_mhev.ems).
@@ -80,6 +81,68 @@ fn boost_only_above_40_pct_pedal_and_at_steady_speed_only_up_to_40_kmh() {
         }
     }
     println!("V1 WLTC: {boost_steps} boost steps");
+    assert!(boost_steps > 0, "the BSG never boosted over the WLTC");
+}
+
+/// A constant target speed up a grade rising slowly from 0 to 45 %: the
+/// driver's pedal sweeps up until the engine alone cannot hold the speed.
+fn steep_ramp_cycle(v_kmh: f64) -> emsc::cycle::Cycle {
+    let time: Vec<f64> = (0..=400).map(f64::from).collect();
+    let speed: Vec<f64> = time.iter().map(|t| (v_kmh / 3.6) * (t / 30.0).min(1.0)).collect();
+    let mut c = emsc::cycle::Cycle::from_speed_trace("steep_ramp", time.clone(), speed);
+    c.grade_rad = time
+        .iter()
+        .map(|t| (0.45 * ((t - 60.0) / 330.0).clamp(0.0, 1.0)).atan())
+        .collect();
+    c
+}
+
+/// Boost steps at the constant target speed of [`steep_ramp_cycle`], and
+/// those of them above 42 km/h (the strategy's limit is on the vehicle's
+/// speed: a car that slows below 40 km/h on the grade may boost again).
+fn steady_boost_steps(strategy: Option<&SourceFile>, v_kmh: f64) -> (usize, usize) {
+    let r = run_vm(
+        "v1_p0_mhev",
+        strategy,
+        &steep_ramp_cycle(v_kmh),
+        &RunOpts {
+            soc0: Some(0.4),
+            ..Default::default()
+        },
+    );
+    let t = &r.trace;
+    let (mode, vt, v) = (
+        t.column(col::MODE),
+        t.column(col::TARGET_SPEED_KMH),
+        t.column(col::SPEED_KMH),
+    );
+    let boost: Vec<usize> = (0..mode.len())
+        .filter(|&k| vt[k] >= v_kmh - 1e-9 && emsc::hcu::Mode::from_code(mode[k]) == Some(emsc::hcu::Mode::Boost))
+        .collect();
+    let fast = boost.iter().filter(|&&k| v[k] > 42.0).count();
+    (boost.len(), fast)
+}
+
+#[test]
+fn at_steady_speed_boost_only_up_to_40_kmh() {
+    // Up a rising grade at a constant 30 km/h the BSG helps the engine; at a
+    // constant 60 km/h it does not (the study: boost at constant speed only
+    // up to about 40 km/h).
+    let ((at30, _), (at60, at60_fast)) = (steady_boost_steps(None, 30.0), steady_boost_steps(None, 60.0));
+    println!(
+        "steep ramp at steady speed: {at30} boost steps at 30 km/h; at 60 km/h {at60_fast} above 42 km/h ({at60} in all, once slowed below 40 km/h)"
+    );
+    assert!(at30 > 0, "no boost up the grade at a steady 30 km/h");
+    assert_eq!(at60_fast, 0, "boost at a steady 60 km/h");
+    // A strategy whose steady-speed limit is gone (100 km/h) boosts at 60 km/h.
+    let no_limit = mutant(
+        "v1_p0_mhev",
+        "v_boost_steady : km/h = 40 km/h;",
+        "v_boost_steady : km/h = 100 km/h;",
+    );
+    let (_, m) = steady_boost_steps(Some(&no_limit), 60.0);
+    println!("mutant (steady-speed boost limit 100 km/h): {m} boost steps above 42 km/h");
+    assert!(m > 0);
 }
 
 #[test]
@@ -98,4 +161,57 @@ fn soc_stays_near_the_speed_dependent_target() {
     );
     assert!(dev < 15.0, "SOC strays {dev:.1} points from its target on average");
     assert!(lo > 5.0 && hi < 75.0, "SOC left 5-75 %: {lo:.1} .. {hi:.1}");
+}
+
+/// Steady driving from 25 % SOC, long enough for the SOC to settle: at
+/// 50 km/h (target 39 %) the BSG charges up to the target and holds it; at
+/// 120 km/h (target 9 %) it does not charge. A SOC held anywhere, or a
+/// target that does not fall with speed, fails one of the two.
+fn soc_settles_on_the_speed_target(strategy: Option<&SourceFile>) -> Result<String, String> {
+    let end = |v_kmh: f64, dur: f64| {
+        let c = emsc::cycle::constant_speed("steady", v_kmh / 3.6, dur, 30.0);
+        let r = run_vm(
+            "v1_p0_mhev",
+            strategy,
+            &c,
+            &RunOpts {
+                soc0: Some(0.25),
+                ..Default::default()
+            },
+        );
+        (r.summary.soc_start_pct, r.summary.soc_end_pct)
+    };
+    let (s50, e50) = end(50.0, 900.0);
+    let (s120, e120) = end(120.0, 300.0);
+    let seen = format!("50 km/h: SOC {s50:.1} → {e50:.1} % (target 39); 120 km/h: {s120:.1} → {e120:.1} % (target 9)");
+    if (e50 - 39.0).abs() > 3.0 {
+        return Err(format!("SOC does not settle on the 50 km/h target: {seen}"));
+    }
+    if e120 > s120 + 0.5 {
+        return Err(format!("SOC charged above the 120 km/h target: {seen}"));
+    }
+    Ok(seen)
+}
+
+#[test]
+fn soc_settles_on_the_speed_dependent_target_at_steady_speed() {
+    println!("{}", soc_settles_on_the_speed_target(None).unwrap());
+    let flat = mutant(
+        "v1_p0_mhev",
+        "data = [45, 39, 39, 18, 18, 9, 9];",
+        "data = [40, 40, 40, 40, 40, 40, 40];",
+    );
+    println!(
+        "mutant (target 40 % at every speed): {}",
+        soc_settles_on_the_speed_target(Some(&flat)).unwrap_err()
+    );
+    let no_charge = mutant(
+        "v1_p0_mhev",
+        "trq_charge_max : Nm   = 12 Nm;",
+        "trq_charge_max : Nm   = 0 Nm;",
+    );
+    println!(
+        "mutant (no charge torque): {}",
+        soc_settles_on_the_speed_target(Some(&no_charge)).unwrap_err()
+    );
 }

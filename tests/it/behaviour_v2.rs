@@ -1,13 +1,16 @@
 //! Vehicle 2 (P0-P2 plug-in hybrid) with its `.ems` strategy (`docs/strategies.md` §2).
 
-use crate::common::vehicles::{engine_on_below, run_vm, RunOpts};
+use crate::common::vehicles::{engine_on_below, mutant, run_vm, RunOpts};
+use emsc::diag::SourceFile;
 use emsc::sim::trace::col;
 
-#[test]
-fn charge_sustaining_wltc_keeps_soc_and_ev_below_25_kmh() {
+/// A CS WLTC from the aim (10.75 %): the SOC stays in a band around the
+/// aim all the way through (not only at the end), its mean near the aim;
+/// EV only below 25 km/h; the speed followed.
+fn charge_sustaining_wltc(strategy: Option<&SourceFile>) -> Result<String, String> {
     let r = run_vm(
         "v2_p0p2_phev",
-        None,
+        strategy,
         &emsc::cycle::bundled("wltc3b").unwrap(),
         &RunOpts {
             soc0: Some(0.1075),
@@ -16,14 +19,47 @@ fn charge_sustaining_wltc_keeps_soc_and_ev_below_25_kmh() {
     );
     let s = &r.summary;
     let d = s.soc_end_pct - s.soc_start_pct;
-    println!(
-        "V2 CS WLTC: SOC {:.2} → {:.2} % (Δ {d:+.2}), {} engine starts, CO2 {:.1} g/km, max speed error {:.2} km/h",
+    let soc = r.trace.column(col::SOC_PCT);
+    let (lo, hi) = soc
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+    let mean = soc.iter().sum::<f64>() / soc.len() as f64;
+    let seen = format!(
+        "SOC {:.2} → {:.2} % (Δ {d:+.2}), {lo:.2} .. {hi:.2} %, mean {mean:.2} %; {} engine starts, CO2 {:.1} g/km, max speed error {:.2} km/h",
         s.soc_start_pct, s.soc_end_pct, s.engine_starts, s.co2_g_per_km, s.max_speed_error_kmh
     );
-    assert!(d.abs() <= 2.0, "ΔSOC {d:+.2} points over a CS WLTC");
+    if d.abs() > 2.0 {
+        return Err(format!("ΔSOC over 2 points: {seen}"));
+    }
+    if lo < 10.75 - 3.75 || hi > 10.75 + 3.0 {
+        return Err(format!("SOC left the CS band 7.0 .. 13.75 %: {seen}"));
+    }
+    if (mean - 10.75).abs() > 1.5 {
+        return Err(format!("mean SOC over 1.5 points from the aim: {seen}"));
+    }
     let (n, first) = engine_on_below(&r.trace, 25.0);
-    assert_eq!(n, 0, "engine on below 25 km/h for {n} steps (first at {first:?} s)");
-    assert!(s.max_speed_error_kmh <= 2.0);
+    if n > 0 {
+        return Err(format!("engine on below 25 km/h for {n} steps (first at {first:?} s)"));
+    }
+    if s.max_speed_error_kmh > 2.0 {
+        return Err(format!("speed not followed: {seen}"));
+    }
+    Ok(seen)
+}
+
+#[test]
+fn charge_sustaining_wltc_keeps_soc_in_its_band_and_ev_below_25_kmh() {
+    println!("V2 CS WLTC: {}", charge_sustaining_wltc(None).unwrap());
+    // Without the CS floor the electric low phase draws the SOC down to 5.7 %.
+    let no_floor = mutant(
+        "v2_p0p2_phev",
+        "p_whl_req > p_ev_max || soc_low)",
+        "p_whl_req > p_ev_max)",
+    );
+    println!(
+        "mutant (no CS floor): {}",
+        charge_sustaining_wltc(Some(&no_floor)).unwrap_err()
+    );
 }
 
 #[test]

@@ -1,7 +1,8 @@
 //! Vehicle 3 (P2 plug-in hybrid) with its `.ems` strategy reproduces the
 //! behaviour observed on test (`docs/strategies.md` §3).
 
-use crate::common::vehicles::{engine_on_below, run_vm, RunOpts};
+use crate::common::vehicles::{engine_on_below, mutant, run_vm, RunOpts};
+use emsc::diag::SourceFile;
 use emsc::sim::trace::col;
 use emsc::sim::RoadLoadSet;
 
@@ -106,11 +107,13 @@ pub fn pedal_sweep_cycle(v_kmh: f64) -> emsc::cycle::Cycle {
     c
 }
 
-#[test]
-fn constant_80_kmh_pedal_sweep_starts_engine_between_50_and_70_pct() {
+/// The pedal sweep in Hybrid: the engine starts between 50 and 70 % pedal,
+/// then engine and motor share the load (both drive, together what the
+/// gearbox input asks). Returns what it saw, or why it fails.
+fn pedal_sweep_start_and_sharing(strategy: Option<&SourceFile>) -> Result<String, String> {
     let r = run_vm(
         "v3_p2_phev",
-        None,
+        strategy,
         &pedal_sweep_cycle(80.0),
         &RunOpts {
             soc0: Some(0.9),
@@ -122,26 +125,83 @@ fn constant_80_kmh_pedal_sweep_starts_engine_between_50_and_70_pct() {
     let k = on
         .iter()
         .position(|x| *x > 0.5)
-        .expect("engine never started in the sweep");
+        .ok_or("engine never started in the sweep")?;
     let pedal = t.column(col::PEDAL)[k] * 100.0;
-    let v = t.column(col::SPEED_KMH)[k];
-    println!(
-        "engine start at pedal {pedal:.1} % ({v:.1} km/h, grade {:.1} %, wheel power {:.1} kW)",
-        t.column(col::GRADE_PCT)[k],
-        t.column(col::WHEEL_TORQUE_REQ_NM)[k] * v / 3.6 / 0.335 / 1000.0
+    if !(50.0..=70.0).contains(&pedal) {
+        return Err(format!("engine started at {pedal:.1} % pedal"));
+    }
+    // The last 60 s (grade 16-20 %, 80 km/h): the mean engine and motor
+    // torques, and the input torque the driver asks of the gearbox.
+    let n = on.len();
+    let tail = n - 600..n;
+    let mean = |c: usize| tail.clone().map(|k| t.column(c)[k]).sum::<f64>() / tail.len() as f64;
+    let (eng, mot) = (mean(col::ENGINE_TORQUE_NM), mean(col::P2_TORQUE_NM));
+    let seen = format!(
+        "start at pedal {pedal:.1} % ({:.1} km/h); last 60 s: engine {eng:.0} Nm, motor {mot:.0} Nm, sum {:.0} Nm",
+        t.column(col::SPEED_KMH)[k],
+        eng + mot
     );
-    assert!((50.0..=70.0).contains(&pedal), "engine started at {pedal:.1} % pedal");
-    // After the start, engine and motor share the load.
-    let end = t.column(col::ENGINE_TORQUE_NM).len() - 1;
-    println!(
-        "at the end: engine {:.0} Nm, motor {:.0} Nm",
-        t.column(col::ENGINE_TORQUE_NM)[end],
-        t.column(col::P2_TORQUE_NM)[end]
-    );
+    if tail.clone().any(|k| on[k] < 0.5) {
+        return Err(format!("the engine stopped on the grade: {seen}"));
+    }
+    // Sharing: the engine near its 400 Nm (the study's figure), the motor
+    // carrying at least a fifth of the load.
+    if (eng - 400.0).abs() > 40.0 || mot < 0.2 * (eng + mot) {
+        return Err(format!("engine and motor do not share the load: {seen}"));
+    }
+    Ok(seen)
 }
 
 #[test]
-fn user_modes_ev_esave_charge() {
+fn constant_80_kmh_pedal_sweep_starts_engine_between_50_and_70_pct_then_shares_the_load() {
+    println!("{}", pedal_sweep_start_and_sharing(None).unwrap());
+    // A strategy whose motor idles in Hybrid (the engine alone) fails it.
+    let engine_alone = mutant("v3_p2_phev", "p2_trq = trq_in - prev(eng_trq);", "p2_trq = 0 Nm;");
+    let e = pedal_sweep_start_and_sharing(Some(&engine_alone)).unwrap_err();
+    println!("mutant (motor idle in Hybrid): {e}");
+}
+
+/// EV mode on the same sweep: electric until kick-down (pedal ≥ 95 %),
+/// where Hybrid starts the engine near 60 % pedal.
+fn ev_mode_electric_until_kickdown(strategy: Option<&SourceFile>) -> Result<String, String> {
+    let r = run_vm(
+        "v3_p2_phev",
+        strategy,
+        &pedal_sweep_cycle(80.0),
+        &RunOpts {
+            soc0: Some(0.9),
+            user_mode: 1.0,
+            ..Default::default()
+        },
+    );
+    let t = &r.trace;
+    let (on, crank, pedal) = (
+        t.column(col::ENGINE_ON),
+        t.column(col::ENGINE_CRANKING),
+        t.column(col::PEDAL),
+    );
+    let Some(k) = (0..on.len()).find(|&k| on[k] > 0.5 || crank[k] > 0.5) else {
+        return Ok("engine never started".into());
+    };
+    // The request that started it: within the second before the crank.
+    let p = pedal[k.saturating_sub(10)..=k].iter().fold(0.0f64, |a, b| a.max(*b));
+    if p < 0.95 {
+        return Err(format!("EV mode started the engine at {:.1} % pedal", 100.0 * p));
+    }
+    Ok(format!("engine started at kick-down ({:.1} % pedal)", 100.0 * p))
+}
+
+#[test]
+fn ev_mode_stays_electric_until_kick_down() {
+    println!("{}", ev_mode_electric_until_kickdown(None).unwrap());
+    // A strategy that ignores the EV button fails it.
+    let ignores_ev = mutant("v3_p2_phev", "&& !user_ev)", ")");
+    let e = ev_mode_electric_until_kickdown(Some(&ignores_ev)).unwrap_err();
+    println!("mutant (EV button ignored): {e}");
+}
+
+#[test]
+fn user_modes_esave_and_charge() {
     let c = wltc();
     let run = |mode: f64, soc: f64| {
         run_vm(
@@ -155,14 +215,8 @@ fn user_modes_ev_esave_charge() {
             },
         )
     };
-    // EV: pure electric at a mid SOC, unless kick-down.
-    let ev = run(1.0, 0.6);
-    let kd = ev.trace.column(col::PEDAL).iter().any(|p| *p >= 0.95);
-    println!(
-        "EV mode: engine starts {}, SOC {:.1} → {:.1} %",
-        ev.summary.engine_starts, ev.summary.soc_start_pct, ev.summary.soc_end_pct
-    );
-    assert!(kd || ev.summary.engine_starts == 0);
+    // EV mode: `ev_mode_stays_electric_until_kick_down` (on a manoeuvre where
+    // Hybrid starts the engine; on this WLTC from 60 % Hybrid never does).
     // E-Save: the SOC is held near where it was when E-Save was selected.
     let save = run(2.0, 0.6);
     let d = save.summary.soc_end_pct - save.summary.soc_start_pct;

@@ -29,6 +29,7 @@ mod layers;
 mod lint_soundness;
 mod mdf4;
 mod mutation;
+mod python_package;
 mod robustness;
 pub mod schema;
 mod sim_battery;

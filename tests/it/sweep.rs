@@ -360,40 +360,53 @@ fn values_set_in_place_are_a_compile_of_each_case() {
     let fuel = |i: usize| plan.run_case(i).summary.unwrap().fuel_g;
     assert!(fuel(4) > fuel(0) + 50.0, "{} {}", fuel(0), fuel(4));
 
-    // Latin-hypercube samples over ranges: each value inside its range, each
-    // of the n strata used once, set in place as a compile would.
-    let lhs = spec::parse(
-        r#"(vehicles: ["v3"], cycles: ["nedc"], dt: 0.5, soc0_pct: [13],
-            params: { "soc_cs_aim": Range(from: 11, to: 15, unit: "%"), "k_hys": Values(values: [0.8]) },
-            table_scales: { "v_hyb_cs": Range(from: 0.8, to: 1.2) },
-            samples: LatinHypercube(n: 6, seed: 3))"#,
+    // Latin-hypercube and Sobol samples over ranges: each value inside its
+    // range, each of the n strata used once, set in place as a compile would.
+    for (kind, n) in [("LatinHypercube", 6usize), ("Sobol", 8)] {
+        let sampled = spec::parse(&format!(
+            r#"(vehicles: ["v3"], cycles: ["nedc"], dt: 0.5, soc0_pct: [13],
+            params: {{ "soc_cs_aim": Range(from: 11, to: 15, unit: "%"), "k_hys": Values(values: [0.8]) }},
+            table_scales: {{ "v_hyb_cs": Range(from: 0.8, to: 1.2) }},
+            samples: {kind}(n: {n}, seed: 3))"#
+        ))
+        .unwrap();
+        let plan = Plan::new(&sampled, vec![v3()], cycles()).unwrap();
+        let mut reference = Plan::new(&sampled, vec![v3()], cycles()).unwrap();
+        reference.recompile_every_case = true;
+        assert!(plan.in_place(0) && plan.n_cases() == n);
+        assert_eq!(
+            plan.swept(),
+            (
+                vec!["k_hys".to_string(), "soc_cs_aim".to_string()],
+                vec!["v_hyb_cs".to_string()]
+            )
+        );
+        let (mut strata, mut scale_strata) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            let c = plan.case(i);
+            let (aim, scale) = (c.params[1].1, c.table_scales[0].1);
+            assert!((11.0..15.0).contains(&aim) && (0.8..1.2).contains(&scale));
+            strata.push(((aim - 11.0) / 4.0 * n as f64) as usize);
+            scale_strata.push(((scale - 0.8) / 0.4 * n as f64) as usize);
+            assert_eq!(
+                plan.run_case(i).json_line(),
+                reference.run_case(i).json_line(),
+                "{kind} sample {i}"
+            );
+        }
+        strata.sort_unstable();
+        scale_strata.sort_unstable();
+        assert_eq!(strata, (0..n).collect::<Vec<_>>(), "{kind}");
+        assert_eq!(scale_strata, (0..n).collect::<Vec<_>>(), "{kind}");
+    }
+    let too_many = spec::parse(
+        r#"(vehicles: ["v3"], cycles: ["nedc"], params: { "soc_cs_aim": Range(from: 11, to: 15, unit: "%") },
+            samples: Sobol(n: 70000, seed: 1))"#,
     )
     .unwrap();
-    let plan = Plan::new(&lhs, vec![v3()], cycles()).unwrap();
-    let mut reference = Plan::new(&lhs, vec![v3()], cycles()).unwrap();
-    reference.recompile_every_case = true;
-    assert!(plan.in_place(0) && plan.n_cases() == 6);
-    assert_eq!(
-        plan.swept(),
-        (
-            vec!["k_hys".to_string(), "soc_cs_aim".to_string()],
-            vec!["v_hyb_cs".to_string()]
-        )
-    );
-    let mut strata = Vec::new();
-    for i in 0..6 {
-        let c = plan.case(i);
-        let aim = c.params[1].1;
-        assert!((11.0..15.0).contains(&aim) && (0.8..1.2).contains(&c.table_scales[0].1));
-        strata.push(((aim - 11.0) / 4.0 * 6.0) as usize);
-        assert_eq!(
-            plan.run_case(i).json_line(),
-            reference.run_case(i).json_line(),
-            "sample {i}"
-        );
-    }
-    strata.sort_unstable();
-    assert_eq!(strata, vec![0, 1, 2, 3, 4, 5]);
+    let e = Plan::new(&too_many, vec![v3()], cycles()).err().unwrap();
+    assert_eq!(e.key.as_deref(), Some("samples"));
+    assert!(e.message.contains("2^16"), "{}", e.message);
 
     let timer = spec::parse(
         r#"(vehicles: ["v3"], cycles: ["nedc"], dt: 0.5, soc0_pct: [13], params: { "t_stop_hold": Values(values: [1, 3]) })"#,

@@ -137,3 +137,17 @@ pub fn engine_on_below(t: &emsc::sim::trace::Trace, v_kmh: f64) -> (usize, Optio
         .collect();
     (bad.len(), bad.first().map(|&k| time[k]))
 }
+
+/// Vehicle `stem`'s strategy with `from` replaced by `to` (exactly one
+/// occurrence): a mutant a behaviour test must reject, to show the test can
+/// tell the strategy from a broken one.
+pub fn mutant(stem: &str, from: &str, to: &str) -> SourceFile {
+    let (_, src) = vehicle_and_strategy(stem);
+    assert_eq!(
+        src.text.matches(from).count(),
+        1,
+        "`{from}` must occur once in {}",
+        src.name
+    );
+    SourceFile::new(format!("{} (mutant)", src.name), src.text.replacen(from, to, 1))
+}
