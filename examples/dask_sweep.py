@@ -11,7 +11,7 @@ on Slurm/PBS/LSF, dask-kubernetes, Coiled ...). Every worker needs the
 Each task runs a chunk of K consecutive cases (``emsc.sweep_cases``: the
 spec is opened and compiled once per worker process); the client gathers
 the rows in case order and writes exactly the folder ``emsc sweep SPEC
---out OUT_DIR`` writes (``cases.jsonl``, ``cases.csv``, ``summary.html``,
+--out OUT_DIR`` writes (``cases.jsonl``, ``cases.csv``, ``cases.parquet``, ``summary.html``,
 ``sweep.json``), byte for byte (docs/scale.md).
 """
 

@@ -9,7 +9,7 @@ import pytest
 
 import emsc
 
-FILES = ["cases.jsonl", "cases.csv", "sweep.json", "summary.html"]
+FILES = ["cases.jsonl", "cases.csv", "cases.parquet", "sweep.json", "summary.html"]
 SPEC = "sweeps/v3_cs_240.ron"  # 240 cases, V3 CS over WLTC 3b at 5 Hz
 
 

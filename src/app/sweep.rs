@@ -4,7 +4,8 @@
 //! the unsharded folder (docs/sweep.md, docs/scale.md).
 
 use super::Warn;
-use crate::sweep::row::{csv_header, csv_line};
+use crate::sweep::parquet::ParquetRows;
+use crate::sweep::row::{csv_header, csv_of, fields};
 use crate::sweep::spec::{locate, SweepSpec};
 use crate::sweep::{CycleInput, Plan, PlanError, VehicleInput};
 use rayon::prelude::*;
@@ -298,7 +299,7 @@ fn resume(
     Ok(good)
 }
 
-/// `cases.csv` and `summary.html` from the JSON Lines file; returns the
+/// `cases.csv`, `cases.parquet` and `summary.html` from the JSON Lines file; returns the
 /// number of failed cases.
 fn write_csv((params, tables): (Vec<String>, Vec<String>), jsonl: &Path, csv: &Path) -> Result<usize, String> {
     let f = std::fs::File::open(jsonl).map_err(|e| format!("cannot read {}: {e}", jsonl.display()))?;
@@ -307,6 +308,10 @@ fn write_csv((params, tables): (Vec<String>, Vec<String>), jsonl: &Path, csv: &P
     );
     let werr = |e: std::io::Error| format!("cannot write {}: {e}", csv.display());
     writeln!(w, "{}", csv_header(&params, &tables)).map_err(werr)?;
+    let pq_path = csv.with_file_name("cases.parquet");
+    let pq_file = std::fs::File::create(&pq_path).map_err(|e| format!("cannot write {}: {e}", pq_path.display()))?;
+    let mut pq = ParquetRows::new(std::io::BufWriter::new(pq_file), &params, &tables)
+        .map_err(|e| format!("{}: {e}", pq_path.display()))?;
     let mut failed = 0;
     // What the page needs of each row (the whole summaries would hold
     // tens of MB for a large sweep).
@@ -317,7 +322,9 @@ fn write_csv((params, tables): (Vec<String>, Vec<String>), jsonl: &Path, csv: &P
         if v.get("error").is_some_and(|e| !e.is_null()) {
             failed += 1;
         }
-        writeln!(w, "{}", csv_line(&v, &params, &tables)).map_err(werr)?;
+        let row = fields(&v, &params, &tables);
+        writeln!(w, "{}", csv_of(&row)).map_err(werr)?;
+        pq.push(row).map_err(|e| format!("{}: {e}", pq_path.display()))?;
         let s = &v["summary"];
         slim.push(serde_json::json!({
             "case": v["case"], "vehicle": v["vehicle"], "cycle": v["cycle"],
@@ -329,6 +336,9 @@ fn write_csv((params, tables): (Vec<String>, Vec<String>), jsonl: &Path, csv: &P
         }));
     }
     w.flush().map_err(werr)?;
+    pq.finish()
+        .and_then(|mut b| b.flush().map_err(|e| e.to_string()))
+        .map_err(|e| format!("cannot write {}: {e}", pq_path.display()))?;
     let html = csv.with_file_name("summary.html");
     std::fs::write(&html, crate::sweep::report::page(&slim, &params, &tables))
         .map_err(|e| format!("cannot write {}: {e}", html.display()))?;

@@ -7,6 +7,7 @@
 //! strategy texts and the loaded cycles ([`Plan::new`]); [`Plan::run_case`]
 //! runs case `i` and returns its row ([`row`]).
 
+pub mod parquet;
 pub mod report;
 pub mod row;
 pub mod spec;

@@ -78,40 +78,61 @@ const FIGURES: [&str; 14] = [
     "target_distance_km",
 ];
 
-/// The CSV header for the swept `params` and `tables`.
-pub fn csv_header(params: &[String], tables: &[String]) -> String {
-    let mut h: Vec<String> = ["case", "vehicle", "strategy", "cycle", "user_mode", "soc0_pct"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    h.extend(params.iter().cloned());
-    h.extend(tables.iter().map(|t| format!("scale_{t}")));
-    h.push("error".into());
-    h.extend(FIGURES.iter().map(|s| s.to_string()));
-    h.push("delta_soc_pct".into());
-    h.push("audit_residual_rel".into());
-    h.extend(Mode::ALL.iter().map(|m| format!("time_share_{}", m.name())));
-    h.push("checks_pass".into());
-    h.join(",")
+/// One value of a row's table (CSV or Parquet column), `None` when empty.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Field {
+    Int(i64),
+    Num(Option<f64>),
+    Text(Option<String>),
+    Flag(Option<bool>),
 }
 
-/// A CSV row from a row's JSON (as written to the JSON Lines file, so shard
-/// files merged give the same CSV as the unsharded run).
-pub fn csv_line(row: &Value, params: &[String], tables: &[String]) -> String {
-    let num = |v: Option<&Value>| match v {
-        Some(Value::Number(n)) => match n.as_f64() {
-            Some(x) if x == x.trunc() && x.abs() < 1e15 => format!("{}", x as i64),
-            Some(x) => format!("{x}"),
-            None => n.to_string(),
-        },
-        _ => String::new(),
-    };
-    let text = |v: Option<&Value>| match v {
-        Some(Value::String(s)) => quote(s),
-        _ => String::new(),
-    };
-    let mut f: Vec<String> = vec![
-        num(row.get("case")),
+/// The type of a column of the table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// The case number (always present).
+    Int,
+    Num,
+    /// Present in every row (vehicle, strategy, cycle).
+    Label,
+    /// Empty when there is none (the error).
+    Text,
+    Flag,
+}
+
+/// The table's columns for the swept `params` and `tables`: names and kinds, in order.
+pub fn columns(params: &[String], tables: &[String]) -> Vec<(String, Kind)> {
+    let mut c: Vec<(String, Kind)> = vec![
+        ("case".into(), Kind::Int),
+        ("vehicle".into(), Kind::Label),
+        ("strategy".into(), Kind::Label),
+        ("cycle".into(), Kind::Label),
+        ("user_mode".into(), Kind::Num),
+        ("soc0_pct".into(), Kind::Num),
+    ];
+    c.extend(params.iter().map(|p| (p.clone(), Kind::Num)));
+    c.extend(tables.iter().map(|t| (format!("scale_{t}"), Kind::Num)));
+    c.push(("error".into(), Kind::Text));
+    c.extend(FIGURES.iter().map(|s| (s.to_string(), Kind::Num)));
+    c.push(("delta_soc_pct".into(), Kind::Num));
+    c.push(("audit_residual_rel".into(), Kind::Num));
+    c.extend(
+        Mode::ALL
+            .iter()
+            .map(|m| (format!("time_share_{}", m.name()), Kind::Num)),
+    );
+    c.push(("checks_pass".into(), Kind::Flag));
+    c
+}
+
+/// A row's values from its JSON (as written to the JSON Lines file, so
+/// shard files merged give the same table as the unsharded run), in
+/// [`columns`] order.
+pub fn fields(row: &Value, params: &[String], tables: &[String]) -> Vec<Field> {
+    let num = |v: Option<&Value>| Field::Num(v.and_then(Value::as_f64));
+    let text = |v: Option<&Value>| Field::Text(v.and_then(Value::as_str).map(str::to_string));
+    let mut f: Vec<Field> = vec![
+        Field::Int(row.get("case").and_then(Value::as_i64).unwrap_or(-1)),
         text(row.get("vehicle")),
         text(row.get("strategy")),
         text(row.get("cycle")),
@@ -124,20 +145,50 @@ pub fn csv_line(row: &Value, params: &[String], tables: &[String]) -> String {
     let s = row.get("summary").filter(|s| !s.is_null());
     let at = |p: &str| s.and_then(|s| s.pointer(p));
     f.extend(FIGURES.iter().map(|k| num(at(&format!("/{k}")))));
-    let d_soc = match (
-        at("/soc_end_pct").and_then(Value::as_f64),
-        at("/soc_start_pct").and_then(Value::as_f64),
-    ) {
-        (Some(a), Some(b)) => num(serde_json::Number::from_f64(a - b).map(Value::Number).as_ref()),
-        _ => String::new(),
-    };
-    f.push(d_soc);
+    f.push(Field::Num(
+        match (
+            at("/soc_end_pct").and_then(Value::as_f64),
+            at("/soc_start_pct").and_then(Value::as_f64),
+        ) {
+            (Some(a), Some(b)) => Some(a - b),
+            _ => None,
+        },
+    ));
     f.push(num(at("/energy_audit/residual_rel")));
     f.extend(Mode::ALL.iter().map(|m| num(at(&format!("/time_share/{}", m.name())))));
-    f.push(match row.pointer("/checks/findings").and_then(Value::as_array) {
-        Some(a) => (if a.is_empty() { "true" } else { "false" }).into(),
-        None => String::new(),
-    });
+    f.push(Field::Flag(
+        row.pointer("/checks/findings")
+            .and_then(Value::as_array)
+            .map(|a| a.is_empty()),
+    ));
+    f
+}
+
+/// The CSV header for the swept `params` and `tables`.
+pub fn csv_header(params: &[String], tables: &[String]) -> String {
+    let names: Vec<String> = columns(params, tables).into_iter().map(|(n, _)| n).collect();
+    names.join(",")
+}
+
+/// A CSV row from a row's JSON: its [`fields`], numbers in their shortest
+/// round-trip form (integers without a point), empty where there is none.
+pub fn csv_line(row: &Value, params: &[String], tables: &[String]) -> String {
+    csv_of(&fields(row, params, tables))
+}
+
+/// The CSV line of a row's [`fields`].
+pub fn csv_of(fields: &[Field]) -> String {
+    let f: Vec<String> = fields
+        .iter()
+        .map(|x| match x {
+            Field::Int(i) => i.to_string(),
+            Field::Num(Some(x)) if *x == x.trunc() && x.abs() < 1e15 => format!("{}", *x as i64),
+            Field::Num(Some(x)) => format!("{x}"),
+            Field::Text(Some(s)) => quote(s),
+            Field::Flag(Some(b)) => b.to_string(),
+            Field::Num(None) | Field::Text(None) | Field::Flag(None) => String::new(),
+        })
+        .collect();
     f.join(",")
 }
 

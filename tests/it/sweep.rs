@@ -27,7 +27,48 @@ fn sweep(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     emsc(&a)
 }
 
-const FILES: [&str; 4] = ["cases.jsonl", "cases.csv", "sweep.json", "summary.html"];
+const FILES: [&str; 5] = [
+    "cases.jsonl",
+    "cases.csv",
+    "cases.parquet",
+    "sweep.json",
+    "summary.html",
+];
+
+/// `cases.parquet` read back (parquet's own reader) as CSV text: the header
+/// from its schema, each row's cells formatted as `cases.csv` formats them.
+fn parquet_as_csv(path: &Path) -> Vec<String> {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let r = SerializedFileReader::new(std::fs::File::open(path).unwrap()).unwrap();
+    let names: Vec<String> = r
+        .metadata()
+        .file_metadata()
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    let mut out = vec![names.join(",")];
+    for row in r.get_row_iter(None).unwrap() {
+        let cells: Vec<String> = row
+            .unwrap()
+            .get_column_iter()
+            .map(|(_, f)| match f {
+                Field::Long(i) => i.to_string(),
+                Field::Double(x) if *x == x.trunc() && x.abs() < 1e15 => format!("{}", *x as i64),
+                Field::Double(x) => format!("{x}"),
+                Field::Str(s) if s.contains([',', '"', '\n']) => format!("\"{}\"", s.replace('"', "\"\"")),
+                Field::Str(s) => s.clone(),
+                Field::Bool(b) => b.to_string(),
+                Field::Null => String::new(),
+                other => panic!("unexpected parquet field {other:?}"),
+            })
+            .collect();
+        out.push(cells.join(","));
+    }
+    out
+}
 
 fn same_files(a: &Path, b: &Path) -> bool {
     FILES
@@ -206,6 +247,11 @@ fn sweep_rows_mean_what_emsc_run_says() {
             assert_eq!(x.to_bits(), fig(r, k).to_bits(), "{k}: CSV {x}, JSON {}", fig(r, k));
         }
     }
+    // The Parquet table is the CSV, cell for cell (typed: nulls where the CSV is empty).
+    assert_eq!(
+        parquet_as_csv(&out.join("cases.parquet")),
+        csv.lines().collect::<Vec<_>>()
+    );
     // Charge sustaining from 13 %: a higher SOC aim charges more by load-point
     // shift, so it ends higher and burns more fuel.
     for k_hys in [0.8, 0.85] {
