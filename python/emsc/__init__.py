@@ -52,6 +52,10 @@ class EmscWarning(UserWarning):
     """A warning emsc gave (a lint, an implausible vehicle figure, an import note)."""
 
 
+def _opt(p: Optional[PathLike]) -> Optional[str]:
+    return None if p is None else os.fspath(p)
+
+
 def _warn(texts: Iterable[str]) -> None:
     for t in texts:
         warnings.warn(t, EmscWarning, stacklevel=3)
@@ -105,7 +109,7 @@ def run(
     summary, tr, warns = _native.run(
         os.fspath(vehicle),
         os.fspath(cycle),
-        strategy=None if strategy is None else os.fspath(strategy),
+        strategy=_opt(strategy),
         soc0=soc0,
         dt=dt,
         road_load=road_load,
@@ -138,7 +142,7 @@ def check(
     """
     findings, rendered, warns = _native.check(
         os.fspath(strategy),
-        vehicle=None if vehicle is None else os.fspath(vehicle),
+        vehicle=_opt(vehicle),
         dt=dt,
         pedantic=pedantic,
     )
@@ -155,7 +159,7 @@ def compile(strategy: PathLike, *, vehicle: Optional[PathLike] = None, dt: float
     A strategy that does not compile raises :class:`EmscError` with every diagnostic.
     """
     out, warns = _native.compile(
-        os.fspath(strategy), vehicle=None if vehicle is None else os.fspath(vehicle), dt=dt
+        os.fspath(strategy), vehicle=_opt(vehicle), dt=dt
     )
     _warn(warns)
     return json.loads(out)
@@ -275,7 +279,7 @@ def gap(
         _paths(base),
         _paths(target),
         holdout=_paths(holdout),
-        strategy=None if strategy is None else os.fspath(strategy),
+        strategy=_opt(strategy),
         effects=effects,
         known_input=known_input,
         measured_split=measured_split,

@@ -44,15 +44,23 @@ fn split_window(p: &Path) -> miette::Result<(PathBuf, Option<(f64, f64)>)> {
     if Path::new(&*s).exists() {
         return Ok((p.to_path_buf(), None));
     }
-    let bad = || miette::miette!("{s}: expected FILE@FROM:TO with times in s (TO may be empty: to the end)");
-    let (a, b) = w.split_once(':').ok_or_else(bad)?;
-    let from: f64 = a.trim().parse().map_err(|_| bad())?;
+    let (from, to) = from_to(w)
+        .ok_or_else(|| miette::miette!("{s}: expected FILE@FROM:TO with times in s (TO may be empty: to the end)"))?;
+    Ok((PathBuf::from(file), Some((from, to))))
+}
+
+/// `FROM:TO` in s (`TO` empty: to the end, ∞); `None` unless both are
+/// numbers (the order is checked by the caller: a run's window reports a
+/// short window with its own error).
+fn from_to(w: &str) -> Option<(f64, f64)> {
+    let (a, b) = w.split_once(':')?;
+    let from: f64 = a.trim().parse().ok()?;
     let to: f64 = if b.trim().is_empty() {
         f64::INFINITY
     } else {
-        b.trim().parse().map_err(|_| bad())?
+        b.trim().parse().ok()?
     };
-    Ok((PathBuf::from(file), Some((from, to))))
+    Some((from, to))
 }
 
 /// The runs `paths` name, imported at the step `dt` (files in parallel).
@@ -97,20 +105,11 @@ pub fn load_map(path: &Path) -> miette::Result<columns::ColumnMap> {
 
 /// `FROM:TO` windows (s; `TO` empty = to the end) of a command line, checked.
 pub fn parse_windows(args: &[String], flag: &str) -> miette::Result<Vec<(f64, f64)>> {
-    let mut windows = Vec::new();
-    for w in args {
-        let bad = || miette::miette!("{flag} {w}: expected FROM:TO in s (TO may be empty: to the end)");
-        let (x, y) = w.split_once(':').ok_or_else(bad)?;
-        let from: f64 = x.trim().parse().map_err(|_| bad())?;
-        let to: f64 = if y.trim().is_empty() {
-            f64::INFINITY
-        } else {
-            y.trim().parse().map_err(|_| bad())?
-        };
-        if !(from.is_finite() && to > from) {
-            return Err(bad());
-        }
-        windows.push((from, to));
-    }
-    Ok(windows)
+    args.iter()
+        .map(|w| {
+            from_to(w)
+                .filter(|(from, to)| from.is_finite() && to > from)
+                .ok_or_else(|| miette::miette!("{flag} {w}: expected FROM:TO in s (TO may be empty: to the end)"))
+        })
+        .collect()
 }

@@ -89,63 +89,38 @@ impl<W: Write + Send> ParquetRows<W> {
         let mut rg = self.writer.next_row_group().map_err(err)?;
         let mut c = 0;
         while let Some(mut col) = rg.next_column().map_err(err)? {
-            let kind = self.kinds[c];
-            let cell = |r: &Vec<Field>| r[c].clone();
-            match kind {
+            match self.kinds[c] {
                 Kind::Int => {
                     let v: Vec<i64> = rows
                         .iter()
-                        .map(|r| match cell(r) {
-                            Field::Int(i) => i,
-                            _ => -1,
-                        })
+                        .map(|r| if let Field::Int(i) = r[c] { i } else { -1 })
                         .collect();
                     col.typed::<Int64Type>().write_batch(&v, None, None).map_err(err)?;
                 }
                 Kind::Num => {
-                    let x: Vec<Option<f64>> = rows
-                        .iter()
-                        .map(|r| match cell(r) {
-                            Field::Num(x) => x,
-                            _ => None,
-                        })
-                        .collect();
-                    let (v, def) = present(&x);
+                    let (v, def) = present(rows.iter().map(|r| if let Field::Num(x) = r[c] { x } else { None }));
                     col.typed::<DoubleType>()
                         .write_batch(&v, Some(&def), None)
                         .map_err(err)?;
                 }
-                Kind::Label | Kind::Text => {
-                    let x: Vec<Option<ByteArray>> = rows
-                        .iter()
-                        .map(|r| match cell(r) {
-                            Field::Text(s) => s.map(|s| ByteArray::from(s.into_bytes())),
-                            _ => None,
-                        })
-                        .collect();
+                Kind::Flag => {
+                    let (v, def) = present(rows.iter().map(|r| if let Field::Flag(b) = r[c] { b } else { None }));
+                    col.typed::<BoolType>().write_batch(&v, Some(&def), None).map_err(err)?;
+                }
+                kind @ (Kind::Label | Kind::Text) => {
+                    let text = rows.iter().map(|r| match &r[c] {
+                        Field::Text(s) => s.as_deref().map(ByteArray::from),
+                        _ => None,
+                    });
                     if kind == Kind::Label {
-                        let v: Vec<ByteArray> = x
-                            .into_iter()
-                            .map(|s| s.unwrap_or_else(|| ByteArray::from("")))
-                            .collect();
+                        let v: Vec<ByteArray> = text.map(|s| s.unwrap_or_else(|| ByteArray::from(""))).collect();
                         col.typed::<ByteArrayType>().write_batch(&v, None, None).map_err(err)?;
                     } else {
-                        let (v, def) = present(&x);
+                        let (v, def) = present(text);
                         col.typed::<ByteArrayType>()
                             .write_batch(&v, Some(&def), None)
                             .map_err(err)?;
                     }
-                }
-                Kind::Flag => {
-                    let x: Vec<Option<bool>> = rows
-                        .iter()
-                        .map(|r| match cell(r) {
-                            Field::Flag(b) => b,
-                            _ => None,
-                        })
-                        .collect();
-                    let (v, def) = present(&x);
-                    col.typed::<BoolType>().write_batch(&v, Some(&def), None).map_err(err)?;
                 }
             }
             col.close().map_err(err)?;
@@ -163,9 +138,12 @@ impl<W: Write + Send> ParquetRows<W> {
 }
 
 /// The present values and the definition levels (1 present, 0 null) of an optional column.
-fn present<T: Clone>(x: &[Option<T>]) -> (Vec<T>, Vec<i16>) {
-    let v = x.iter().filter_map(|a| a.clone()).collect();
-    let def = x.iter().map(|a| i16::from(a.is_some())).collect();
+fn present<T>(x: impl Iterator<Item = Option<T>>) -> (Vec<T>, Vec<i16>) {
+    let (mut v, mut def) = (Vec::new(), Vec::new());
+    for a in x {
+        def.push(i16::from(a.is_some()));
+        v.extend(a);
+    }
     (v, def)
 }
 

@@ -1,6 +1,6 @@
 //! Vehicle 1 (48 V P0 mild hybrid) with its `.ems` strategy (`docs/strategies.md` §1).
 
-use crate::common::vehicles::{mutant, run_vm, RunOpts};
+use crate::common::vehicles::{mutant, passes_and_rejects, run_vm, RunOpts};
 use emsc::diag::SourceFile;
 use emsc::sim::trace::col;
 
@@ -195,23 +195,25 @@ fn soc_settles_on_the_speed_target(strategy: Option<&SourceFile>) -> Result<Stri
 
 #[test]
 fn soc_settles_on_the_speed_dependent_target_at_steady_speed() {
-    println!("{}", soc_settles_on_the_speed_target(None).unwrap());
-    let flat = mutant(
-        "v1_p0_mhev",
-        "data = [45, 39, 39, 18, 18, 9, 9];",
-        "data = [40, 40, 40, 40, 40, 40, 40];",
-    );
-    println!(
-        "mutant (target 40 % at every speed): {}",
-        soc_settles_on_the_speed_target(Some(&flat)).unwrap_err()
-    );
-    let no_charge = mutant(
-        "v1_p0_mhev",
-        "trq_charge_max : Nm   = 12 Nm;",
-        "trq_charge_max : Nm   = 0 Nm;",
-    );
-    println!(
-        "mutant (no charge torque): {}",
-        soc_settles_on_the_speed_target(Some(&no_charge)).unwrap_err()
+    passes_and_rejects(
+        soc_settles_on_the_speed_target,
+        &[
+            (
+                "target 40 % at every speed",
+                mutant(
+                    "v1_p0_mhev",
+                    "data = [45, 39, 39, 18, 18, 9, 9];",
+                    "data = [40, 40, 40, 40, 40, 40, 40];",
+                ),
+            ),
+            (
+                "no charge torque",
+                mutant(
+                    "v1_p0_mhev",
+                    "trq_charge_max : Nm   = 12 Nm;",
+                    "trq_charge_max : Nm   = 0 Nm;",
+                ),
+            ),
+        ],
     );
 }

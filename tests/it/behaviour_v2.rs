@@ -1,6 +1,6 @@
 //! Vehicle 2 (P0-P2 plug-in hybrid) with its `.ems` strategy (`docs/strategies.md` §2).
 
-use crate::common::vehicles::{engine_on_below, mutant, run_vm, RunOpts};
+use crate::common::vehicles::{engine_on_below, mutant, passes_and_rejects, run_vm, RunOpts};
 use emsc::diag::SourceFile;
 use emsc::sim::trace::col;
 
@@ -51,26 +51,28 @@ fn charge_sustaining_wltc(strategy: Option<&SourceFile>) -> Result<String, Strin
 
 #[test]
 fn charge_sustaining_wltc_keeps_soc_in_its_band_and_ev_below_25_kmh() {
-    println!("V2 CS WLTC: {}", charge_sustaining_wltc(None).unwrap());
     // A strategy without SOC feedback in hybrid, or whose hybrid threshold
-    // ignores the SOC, drains the battery.
-    let no_feedback = mutant(
-        "v2_p0p2_phev",
-        "k_soc        : Nm/% = 15 Nm/%;",
-        "k_soc        : Nm/% = 0 Nm/%;",
-    );
-    println!(
-        "mutant (no SOC feedback): {}",
-        charge_sustaining_wltc(Some(&no_feedback)).unwrap_err()
-    );
-    let soc_blind = mutant(
-        "v2_p0p2_phev",
-        "soc  = [0, 11, 20, 40, 100];",
-        "soc  = [0, 0.01, 0.02, 0.03, 0.04];",
-    );
-    println!(
-        "mutant (the full-battery thresholds at every SOC): {}",
-        charge_sustaining_wltc(Some(&soc_blind)).unwrap_err()
+    // is a full battery's at every SOC, drains the battery.
+    passes_and_rejects(
+        charge_sustaining_wltc,
+        &[
+            (
+                "no SOC feedback",
+                mutant(
+                    "v2_p0p2_phev",
+                    "k_soc        : Nm/% = 15 Nm/%;",
+                    "k_soc        : Nm/% = 0 Nm/%;",
+                ),
+            ),
+            (
+                "the full-battery thresholds at every SOC",
+                mutant(
+                    "v2_p0p2_phev",
+                    "soc  = [0, 11, 20, 40, 100];",
+                    "soc  = [0, 0.01, 0.02, 0.03, 0.04];",
+                ),
+            ),
+        ],
     );
 }
 

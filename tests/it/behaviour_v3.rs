@@ -1,7 +1,7 @@
 //! Vehicle 3 (P2 plug-in hybrid) with its `.ems` strategy reproduces the
 //! behaviour observed on test (`docs/strategies.md` §3).
 
-use crate::common::vehicles::{engine_on_below, mutant, run_vm, RunOpts};
+use crate::common::vehicles::{engine_on_below, mutant, passes_and_rejects, run_vm, RunOpts};
 use emsc::diag::SourceFile;
 use emsc::sim::trace::col;
 use emsc::sim::RoadLoadSet;
@@ -154,11 +154,13 @@ fn pedal_sweep_start_and_sharing(strategy: Option<&SourceFile>) -> Result<String
 
 #[test]
 fn constant_80_kmh_pedal_sweep_starts_engine_between_50_and_70_pct_then_shares_the_load() {
-    println!("{}", pedal_sweep_start_and_sharing(None).unwrap());
-    // A strategy whose motor idles in Hybrid (the engine alone) fails it.
-    let engine_alone = mutant("v3_p2_phev", "p2_trq = trq_in - prev(eng_trq);", "p2_trq = 0 Nm;");
-    let e = pedal_sweep_start_and_sharing(Some(&engine_alone)).unwrap_err();
-    println!("mutant (motor idle in Hybrid): {e}");
+    passes_and_rejects(
+        pedal_sweep_start_and_sharing,
+        &[(
+            "motor idle in Hybrid",
+            mutant("v3_p2_phev", "p2_trq = trq_in - prev(eng_trq);", "p2_trq = 0 Nm;"),
+        )],
+    );
 }
 
 /// EV mode on the same sweep: electric until kick-down (pedal ≥ 95 %),
@@ -193,11 +195,10 @@ fn ev_mode_electric_until_kickdown(strategy: Option<&SourceFile>) -> Result<Stri
 
 #[test]
 fn ev_mode_stays_electric_until_kick_down() {
-    println!("{}", ev_mode_electric_until_kickdown(None).unwrap());
-    // A strategy that ignores the EV button fails it.
-    let ignores_ev = mutant("v3_p2_phev", "&& !user_ev)", ")");
-    let e = ev_mode_electric_until_kickdown(Some(&ignores_ev)).unwrap_err();
-    println!("mutant (EV button ignored): {e}");
+    passes_and_rejects(
+        ev_mode_electric_until_kickdown,
+        &[("EV button ignored", mutant("v3_p2_phev", "&& !user_ev)", ")"))],
+    );
 }
 
 #[test]

@@ -151,3 +151,21 @@ pub fn mutant(stem: &str, from: &str, to: &str) -> SourceFile {
     );
     SourceFile::new(format!("{} (mutant)", src.name), src.text.replacen(from, to, 1))
 }
+
+/// A behaviour check passes for the shipped strategy and rejects each
+/// mutant (named by what it breaks); prints what the check saw each time.
+pub fn passes_and_rejects(
+    check: impl Fn(Option<&SourceFile>) -> Result<String, String>,
+    mutants: &[(&str, SourceFile)],
+) {
+    println!(
+        "{}",
+        check(None).unwrap_or_else(|e| panic!("the shipped strategy fails: {e}"))
+    );
+    for (what, m) in mutants {
+        match check(Some(m)) {
+            Err(e) => println!("mutant ({what}): {e}"),
+            Ok(seen) => panic!("the mutant ({what}) passes the check: {seen}"),
+        }
+    }
+}
