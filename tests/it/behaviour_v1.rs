@@ -84,27 +84,15 @@ fn boost_only_above_40_pct_pedal_and_at_steady_speed_only_up_to_40_kmh() {
     assert!(boost_steps > 0, "the BSG never boosted over the WLTC");
 }
 
-/// A constant target speed up a grade rising slowly from 0 to 45 %: the
-/// driver's pedal sweeps up until the engine alone cannot hold the speed.
-fn steep_ramp_cycle(v_kmh: f64) -> emsc::cycle::Cycle {
-    let time: Vec<f64> = (0..=400).map(f64::from).collect();
-    let speed: Vec<f64> = time.iter().map(|t| (v_kmh / 3.6) * (t / 30.0).min(1.0)).collect();
-    let mut c = emsc::cycle::Cycle::from_speed_trace("steep_ramp", time.clone(), speed);
-    c.grade_rad = time
-        .iter()
-        .map(|t| (0.45 * ((t - 60.0) / 330.0).clamp(0.0, 1.0)).atan())
-        .collect();
-    c
-}
-
-/// Boost steps at the constant target speed of [`steep_ramp_cycle`], and
+/// Boost steps at the constant target speed of the pedal sweep up to a 45 %
+/// grade (steep enough that the engine alone cannot hold the speed), and
 /// those of them above 42 km/h (the strategy's limit is on the vehicle's
 /// speed: a car that slows below 40 km/h on the grade may boost again).
 fn steady_boost_steps(strategy: Option<&SourceFile>, v_kmh: f64) -> (usize, usize) {
     let r = run_vm(
         "v1_p0_mhev",
         strategy,
-        &steep_ramp_cycle(v_kmh),
+        &crate::behaviour_v3::pedal_sweep_cycle(v_kmh, 0.45),
         &RunOpts {
             soc0: Some(0.4),
             ..Default::default()

@@ -93,33 +93,40 @@ fn charge_sustaining_wltc_keeps_soc_and_ev_below_20_kmh() {
     assert!(s.engine_starts >= 1, "a CS WLTC needs the engine");
 }
 
-/// A ramp test at constant speed: 80 km/h on a grade rising slowly from 0 to
-/// 20 %, so the driver's pedal sweeps up while the speed holds.
-pub fn pedal_sweep_cycle(v_kmh: f64) -> emsc::cycle::Cycle {
+/// A ramp test at constant speed: `v_kmh` on a grade rising slowly from 0
+/// to `grade_max` (20 % for the V3 sweep), so the driver's pedal sweeps up
+/// while the speed holds (or, when the powertrain runs out, falls).
+pub fn pedal_sweep_cycle(v_kmh: f64, grade_max: f64) -> emsc::cycle::Cycle {
     let n = 401;
     let time: Vec<f64> = (0..n).map(|i| i as f64).collect();
     let speed: Vec<f64> = time.iter().map(|t| (v_kmh / 3.6) * (t / 30.0).min(1.0)).collect();
     let mut c = emsc::cycle::Cycle::from_speed_trace("pedal_sweep", time.clone(), speed);
     c.grade_rad = time
         .iter()
-        .map(|t| (0.20 * ((t - 60.0) / 330.0).clamp(0.0, 1.0)).atan())
+        .map(|t| (grade_max * ((t - 60.0) / 330.0).clamp(0.0, 1.0)).atan())
         .collect();
     c
+}
+
+/// V3 over the 80 km/h pedal sweep from 90 % SOC in `user_mode`.
+fn pedal_sweep_run(strategy: Option<&SourceFile>, user_mode: f64) -> emsc::sim::SimResult {
+    run_vm(
+        "v3_p2_phev",
+        strategy,
+        &pedal_sweep_cycle(80.0, 0.20),
+        &RunOpts {
+            soc0: Some(0.9),
+            user_mode,
+            ..Default::default()
+        },
+    )
 }
 
 /// The pedal sweep in Hybrid: the engine starts between 50 and 70 % pedal,
 /// then engine and motor share the load (both drive, together what the
 /// gearbox input asks). Returns what it saw, or why it fails.
 fn pedal_sweep_start_and_sharing(strategy: Option<&SourceFile>) -> Result<String, String> {
-    let r = run_vm(
-        "v3_p2_phev",
-        strategy,
-        &pedal_sweep_cycle(80.0),
-        &RunOpts {
-            soc0: Some(0.9),
-            ..Default::default()
-        },
-    );
+    let r = pedal_sweep_run(strategy, 0.0);
     let t = &r.trace;
     let on = t.column(col::ENGINE_ON);
     let k = on
@@ -166,16 +173,7 @@ fn constant_80_kmh_pedal_sweep_starts_engine_between_50_and_70_pct_then_shares_t
 /// EV mode on the same sweep: electric until kick-down (pedal ≥ 95 %),
 /// where Hybrid starts the engine near 60 % pedal.
 fn ev_mode_electric_until_kickdown(strategy: Option<&SourceFile>) -> Result<String, String> {
-    let r = run_vm(
-        "v3_p2_phev",
-        strategy,
-        &pedal_sweep_cycle(80.0),
-        &RunOpts {
-            soc0: Some(0.9),
-            user_mode: 1.0,
-            ..Default::default()
-        },
-    );
+    let r = pedal_sweep_run(strategy, 1.0);
     let t = &r.trace;
     let (on, crank, pedal) = (
         t.column(col::ENGINE_ON),
