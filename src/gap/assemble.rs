@@ -40,6 +40,8 @@ pub(super) struct Findings {
     pub where_per_run: Vec<super::report::RunWhere>,
     /// Where the replayed strategy's engine decisions differ from the car's.
     pub decisions: Option<super::decisions::Decisions>,
+    /// The replayed battery balance against the car's (strategy's own decisions).
+    pub battery_balance: Option<super::balance::BatteryBalance>,
     /// The `strategy` effect, when the strategy marks values `fit`.
     pub strategy: Option<super::strategy::StrategyEffect>,
     pub where_after: Vec<Share>,
@@ -64,12 +66,14 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         where_before,
         where_after,
         decisions,
+        battery_balance,
         strategy,
         excluded,
         ..
     } = f;
     let kept_uncalibrated = base.kept_uncalibrated;
     let (base_params, base_before, base_after, base_se) = (base.params, base.before, base.after, base.std_errors);
+    let base_loose = base.undetermined;
     let chosen_names: Vec<String> = sel.chosen.iter().map(|e| cat[e.effect].name().to_string()).collect();
     let names_of = |rs: &[Run]| rs.iter().map(|r| r.name.clone()).collect::<Vec<_>>();
     let prim = residual::primary(&inp.target[0], &sims_t[0])
@@ -206,6 +210,16 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
                             undetermined: se.get(q).copied().flatten().is_some_and(|e| e > hi - lo),
                         })
                 })
+                .chain(base_loose.iter().flat_map(|(j, se)| {
+                    cat[*j].params().iter().zip(se).map(move |(n, e)| BaseParam {
+                        effect: cat[*j].name().to_string(),
+                        name: n.to_string(),
+                        value: 0.0,
+                        at_bound: false,
+                        std_error: *e,
+                        undetermined: true,
+                    })
+                }))
                 .collect(),
             before: base_before,
             after: base_after,
@@ -214,6 +228,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         r#where: where_before,
         where_per_run,
         decisions,
+        battery_balance,
         strategy,
         where_after,
         effects: eff_rep,

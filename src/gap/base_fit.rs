@@ -29,6 +29,10 @@ pub(super) struct BaseCalibration {
     /// Standard error of each fitted parameter, in the order of `params`
     /// (`None` where the window residual cannot estimate one).
     pub std_errors: Vec<Vec<Option<f64>>>,
+    /// The base effects the runs did not determine (catalogue index, the
+    /// standard errors that said so): left at nominal, the others fitted
+    /// without them.
+    pub undetermined: Vec<(usize, Vec<Option<f64>>)>,
 }
 
 /// The current fit: parameters, their effects and the base runs' replays.
@@ -46,22 +50,85 @@ pub(super) fn calibrate(
     cat: &[Box<dyn Effect>],
     sims0: Vec<Sim>,
 ) -> Result<BaseCalibration, GapError> {
-    let base_idx: Vec<usize> = BASE_EFFECTS
+    let mut base_idx: Vec<usize> = BASE_EFFECTS
         .iter()
         .filter_map(|id| cat.iter().position(|e| e.id() == *id))
         .collect();
     let bw = weights(&inp.base, &sims0);
+    let mut undetermined = Vec::new();
+    loop {
+        let cur = fit_effects(inp, cfg, cat, &base_idx, &bw, &sims0)?;
+        let std_errors = std_errors(cat, &inp.base, &cur, &bw);
+        // A parameter the base runs do not determine was moved along a
+        // direction the data cannot see (two collinear effects cancel each
+        // other at opposite values): the loosest one goes back to nominal and
+        // the others are fitted again without it (which may determine them).
+        let loosest = cur
+            .params
+            .iter()
+            .zip(&std_errors)
+            .filter_map(|((j, _), se)| {
+                let worst = cat[*j]
+                    .base_bounds()
+                    .iter()
+                    .zip(se.iter())
+                    .filter_map(|((lo, hi), e)| e.map(|e| e / (hi - lo)))
+                    .fold(0.0, f64::max);
+                (worst > 1.0).then_some((*j, se, worst))
+            })
+            .max_by(|a, b| a.2.total_cmp(&b.2));
+        if let Some((j, se, _)) = loosest {
+            undetermined.push((j, se.clone()));
+            base_idx.retain(|&i| i != j);
+            continue;
+        }
+        let before = gap_set(&inp.base, &sims0, inp.spec);
+        let after = gap_set(&inp.base, &cur.sims, inp.spec);
+        // Never worse: a fit that does not lower the energy error is not kept.
+        if !cur.params.is_empty() && after.energy_rel_error_mean_abs > before.energy_rel_error_mean_abs {
+            return Ok(BaseCalibration {
+                params: Vec::new(),
+                fx: RunEffects::default(),
+                after: before.clone(),
+                before,
+                kept_uncalibrated: true,
+                std_errors: Vec::new(),
+                undetermined,
+            });
+        }
+        return Ok(BaseCalibration {
+            before,
+            after,
+            params: cur.params,
+            fx: cur.fx,
+            kept_uncalibrated: false,
+            std_errors,
+            undetermined,
+        });
+    }
+}
+
+/// Damped Gauss-Newton over the base effects `base_idx`, from the model as
+/// written (`sims0`).
+fn fit_effects(
+    inp: &Input<'_>,
+    cfg: &Config,
+    cat: &[Box<dyn Effect>],
+    base_idx: &[usize],
+    bw: &BTreeMap<Channel, f64>,
+    sims0: &[Sim],
+) -> Result<Current, GapError> {
     let mut cur = Current {
         params: Vec::new(),
         fx: RunEffects::default(),
-        sims: sims0.clone(),
+        sims: sims0.to_vec(),
     };
     for _ in 0..if inp.base.is_empty() { 0 } else { cfg.base_iterations } {
         let states: Vec<RunState> = inp
             .base
             .iter()
             .zip(&cur.sims)
-            .filter_map(|(r, s)| run_state(r, s, &bw))
+            .filter_map(|(r, s)| run_state(r, s, bw))
             .collect();
         // The base effects with a signature on some base run.
         let avail: Vec<usize> = base_idx
@@ -78,32 +145,11 @@ pub(super) fn calibrate(
             break;
         }
         let inc_of = increments(cat, &inp.base, &cur, &states, &avail);
-        if !damped_step(inp, cfg, cat, &bw, &inc_of, &mut cur)? {
+        if !damped_step(inp, cfg, cat, bw, &inc_of, &mut cur)? {
             break;
         }
     }
-    let before = gap_set(&inp.base, &sims0, inp.spec);
-    let after = gap_set(&inp.base, &cur.sims, inp.spec);
-    // Never worse: a fit that does not lower the energy error is not kept.
-    if !cur.params.is_empty() && after.energy_rel_error_mean_abs > before.energy_rel_error_mean_abs {
-        return Ok(BaseCalibration {
-            params: Vec::new(),
-            fx: RunEffects::default(),
-            after: before.clone(),
-            before,
-            kept_uncalibrated: true,
-            std_errors: Vec::new(),
-        });
-    }
-    let std_errors = std_errors(cat, &inp.base, &cur, &bw);
-    Ok(BaseCalibration {
-        before,
-        after,
-        params: cur.params,
-        fx: cur.fx,
-        kept_uncalibrated: false,
-        std_errors,
-    })
+    Ok(cur)
 }
 
 /// Standard errors of the fitted base parameters from the linearised fit at

@@ -6,7 +6,7 @@ use super::replay::Sim;
 use super::report::{GapRun, GapSet};
 use super::residual;
 
-fn lhv_j_per_g(spec: &crate::vehicle::VehicleSpec) -> f64 {
+pub(super) fn lhv_j_per_g(spec: &crate::vehicle::VehicleSpec) -> f64 {
     use crate::physics::engine::Fuel;
     match spec.engine.as_ref().map(|e| e.fuel) {
         Some(crate::vehicle::spec::FuelKind::Diesel) => Fuel::Diesel.lhv_j_per_g(),
@@ -14,18 +14,20 @@ fn lhv_j_per_g(spec: &crate::vehicle::VehicleSpec) -> f64 {
     }
 }
 
+pub(super) fn co2_per_fuel(spec: &crate::vehicle::VehicleSpec) -> f64 {
+    use crate::physics::engine::Fuel;
+    match spec.engine.as_ref().map(|e| e.fuel) {
+        Some(crate::vehicle::spec::FuelKind::Diesel) => Fuel::Diesel.co2_per_fuel(),
+        _ => Fuel::Gasoline.co2_per_fuel(),
+    }
+}
+
 /// Energy of a run's primary channel in kWh.
-fn kwh(c: Channel, integral: f64, spec: &crate::vehicle::VehicleSpec) -> f64 {
+pub(super) fn kwh(c: Channel, integral: f64, spec: &crate::vehicle::VehicleSpec) -> f64 {
     match c {
         Channel::BatteryPower => integral / 3.6e6,
         Channel::FuelRate => integral * lhv_j_per_g(spec) / 3.6e6,
-        _ => {
-            let co2 = match spec.engine.as_ref().map(|e| e.fuel) {
-                Some(crate::vehicle::spec::FuelKind::Diesel) => crate::physics::engine::Fuel::Diesel.co2_per_fuel(),
-                _ => crate::physics::engine::Fuel::Gasoline.co2_per_fuel(),
-            };
-            integral / co2 * lhv_j_per_g(spec) / 3.6e6
-        }
+        _ => integral / co2_per_fuel(spec) * lhv_j_per_g(spec) / 3.6e6,
     }
 }
 

@@ -265,6 +265,26 @@ pub fn page(r: &Report) -> String {
             .collect();
         svg(&mut s, |o| heat_map(&cells, false, o));
     }
+    if let Some(b) = &r.battery_balance {
+        s += "<h2>Battery balance: the gap at the car's battery balance</h2><table>\
+              <tr><th>run</th><th>drawn, car</th><th>drawn, model</th><th>worth in fuel</th>\
+              <th>marginal engine</th><th>machines</th><th>gap</th><th>at the car's balance</th></tr>";
+        for x in &b.runs {
+            let _ = write!(
+                s,
+                "<tr><td>{}</td><td>{:+.0} Wh</td><td>{:+.0} Wh</td><td>{:+.0} Wh</td><td>{:.0} %</td><td>{:.0} %</td><td>{:+.1} %</td><td>{:+.1} %</td></tr>",
+                esc(&x.run),
+                x.car_drawn_kwh * 1e3,
+                x.model_drawn_kwh * 1e3,
+                x.fuel_worth_kwh * 1e3,
+                x.engine_marginal_eff * 100.0,
+                x.machine_eff * 100.0,
+                x.gap * 100.0,
+                x.gap_at_car_balance * 100.0
+            );
+        }
+        s += "</table>";
+    }
     s += "<h2>Energy error per run, before (red) and after (blue)</h2>";
     let rows: Vec<_> = r
         .gap

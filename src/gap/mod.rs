@@ -13,6 +13,7 @@
 pub use crate::measured::{columns, import};
 
 mod assemble;
+pub mod balance;
 mod base_fit;
 pub mod decisions;
 pub mod effects;
@@ -266,6 +267,16 @@ pub fn diagnose_with(
     } else {
         decisions::compare(&inp.target, &sims_t, idle)
     };
+    let battery_balance = if cfg.measured_split {
+        None
+    } else {
+        balance::compare(
+            &inp.target,
+            &sims_t,
+            &|c, x| energy::kwh(c, x, inp.spec),
+            energy::lhv_j_per_g(inp.spec),
+        )
+    };
     // 4. Why: greedy selection on the target runs, refined with closed-loop re-runs.
     let allowed: Vec<bool> = cat.iter().map(|e| cfg.effects.contains(&e.id())).collect();
     let sel_opts = SelectOptions {
@@ -342,6 +353,7 @@ pub fn diagnose_with(
         where_before,
         where_after,
         decisions,
+        battery_balance,
         strategy,
         excluded,
     };

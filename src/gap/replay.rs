@@ -78,6 +78,9 @@ pub struct Sim {
     /// Replayed with the measured torque split: its battery channels follow
     /// the logged ones by construction (inputs, not predictions).
     pub measured_split: bool,
+    /// How the fuel and CO2 rates were brought to the car's battery balance
+    /// (a hybrid replayed with its strategy's own decisions; `None` else).
+    pub equivalence: Option<super::balance::Equivalence>,
 }
 
 impl Sim {
@@ -255,7 +258,14 @@ pub fn replay(
     let tr = &r.trace;
     let n = tr.n;
     let c = |i: usize| tr.column(i).to_vec();
-    let ch = compared_channels(tr, &plant, fx, dt);
+    let mut ch = compared_channels(tr, &plant, fx, dt);
+    // A hybrid on its strategy's own decisions: fuel at the car's balance.
+    let lhv = super::energy::lhv_j_per_g(spec);
+    let equivalence = if split {
+        None
+    } else {
+        super::balance::to_car_balance(run, &mut ch, &plant, tr, lhv, super::energy::co2_per_fuel(spec))
+    };
     let r_w = plant.body.wheel_radius_m;
     let wheel_w: Vec<f64> = (0..n)
         .map(|k| tr.column(col::WHEEL_TORQUE_NM)[k] * tr.column(col::SPEED_KMH)[k] / 3.6 / r_w)
@@ -304,6 +314,7 @@ pub fn replay(
         capacity_as: plant.battery.as_ref().map(|b| b.capacity_as).unwrap_or(0.0),
         soc_display_range: plant.battery.as_ref().map(|b| b.disp_full - b.disp_zero).unwrap_or(1.0),
         measured_split: split,
+        equivalence,
     })
 }
 

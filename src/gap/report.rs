@@ -102,9 +102,9 @@ pub struct BaseParam {
     pub at_bound: bool,
     /// Standard error from the linearised fit (`null` where it cannot be estimated).
     pub std_error: Option<f64>,
-    /// The standard error is wider than the parameter's whole base range:
-    /// the base runs do not determine it (its value is whatever the damped
-    /// steps left, often a bound).
+    /// The base runs do not determine it (its standard error was wider than
+    /// its whole base range): it is left at nominal (0) and the other base
+    /// parameters are fitted without it.
     pub undetermined: bool,
 }
 
@@ -189,6 +189,10 @@ pub struct Report {
     /// differs from the car's (`None` without logged engine speed, or with
     /// `--measured-split`, where the car's is imposed).
     pub decisions: Option<super::decisions::Decisions>,
+    /// The battery balance of the replay against the car's, and the gap at
+    /// the car's balance (`None` without logged battery power and fuel or
+    /// CO2, or with `--measured-split`, where the car's is imposed).
+    pub battery_balance: Option<super::balance::BatteryBalance>,
     /// The `strategy` effect (the strategy's free calibration re-identified
     /// on the target runs' blocks), when the strategy marks values `fit`.
     pub strategy: Option<super::strategy::StrategyEffect>,
@@ -252,8 +256,8 @@ impl Report {
         for p in &self.base_fit.params {
             let flag = if p.at_bound { "  (at the end of its range)" } else { "" };
             let se = match p.std_error {
-                Some(_) if p.undetermined => {
-                    "  (not determined by the base runs: standard error wider than its range)".into()
+                _ if p.undetermined => {
+                    "  (not determined by the base runs: standard error wider than its range; left at nominal)".into()
                 }
                 Some(e) => format!(" ± {e:.4}"),
                 None => "  (standard error n/a)".into(),
@@ -415,6 +419,31 @@ impl Report {
                     })
                     .collect();
                 let _ = writeln!(s, "  {:<20} gap {:+5.1} %: {}", w.run, e * 100.0, parts.join("; "));
+            }
+        }
+        if let Some(b) = &self.battery_balance {
+            let _ = writeln!(
+                s,
+                "\nbattery balance (target runs): mean |gap| {:.1} % as replayed, {:.1} % at the car's balance",
+                pct(b.gap_mean_abs),
+                pct(b.gap_at_car_balance_mean_abs)
+            );
+            for r in &b.runs {
+                let kept = (r.car_drawn_kwh - r.model_drawn_kwh) * 1000.0;
+                let _ = writeln!(
+                    s,
+                    "  {:<20} battery drawn {:+.0} Wh car / {:+.0} Wh model: the model {} {:.0} Wh, worth {:+.0} Wh of fuel (marginal engine {:.0} %, machines {:.0} %); gap {:+.1} % → {:+.1} % at the car's balance",
+                    r.run,
+                    r.car_drawn_kwh * 1000.0,
+                    r.model_drawn_kwh * 1000.0,
+                    if kept >= 0.0 { "kept" } else { "drew" },
+                    kept.abs(),
+                    r.fuel_worth_kwh * 1000.0,
+                    pct(r.engine_marginal_eff),
+                    pct(r.machine_eff),
+                    pct(r.gap),
+                    pct(r.gap_at_car_balance)
+                );
             }
         }
         if let Some(d) = &self.decisions {

@@ -61,8 +61,11 @@ pub(super) fn aligned_sig(e: &dyn Effect, run: &Run, sim: &Sim, chans: &[Channel
         bp_neg,
         fuel_pos,
     };
-    let raw = e.signature(&cx);
+    let mut raw = e.signature(&cx);
     let p = e.params().len();
+    if let Some(q) = sim.equivalence {
+        fuel_at_car_balance(&mut raw, q.fuel_g_per_j, p);
+    }
     let co2f = match (sim.ch.get(&Channel::Co2Rate), sim.ch.get(&Channel::FuelRate)) {
         (Some(c), Some(f)) => {
             let sf: f64 = f.iter().sum();
@@ -98,6 +101,38 @@ pub(super) fn aligned_sig(e: &dyn Effect, run: &Run, sim: &Sim, chans: &[Channel
         propagate_battery_power(sim, chans, &mut out);
     }
     any.then_some(out)
+}
+
+/// A replay compared at the car's battery balance ([`super::balance`]): its
+/// fuel less `g_per_j` × (car's − model's battery power), so what moves the
+/// model's battery power moves that fuel by `g_per_j` per watt too.
+fn fuel_at_car_balance(raw: &mut Vec<(Channel, Vec<Vec<f64>>)>, g_per_j: f64, p: usize) {
+    let Some(bp) = raw
+        .iter()
+        .find(|(c, _)| *c == Channel::BatteryPower)
+        .map(|(_, cols)| cols.clone())
+    else {
+        return;
+    };
+    let fi = match raw.iter().position(|(c, _)| *c == Channel::FuelRate) {
+        Some(i) => i,
+        None => {
+            raw.push((Channel::FuelRate, vec![Vec::new(); p]));
+            raw.len() - 1
+        }
+    };
+    for (j, col) in bp.into_iter().enumerate() {
+        let fuel = &mut raw[fi].1[j];
+        if col.is_empty() {
+            continue;
+        }
+        if fuel.is_empty() {
+            *fuel = vec![0.0; col.len()];
+        }
+        for (f, b) in fuel.iter_mut().zip(&col) {
+            *f += g_per_j * b;
+        }
+    }
 }
 
 /// A change of battery power also moves the pack voltage at once (R·ΔI):

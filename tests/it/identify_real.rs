@@ -384,3 +384,76 @@ fn the_default_step_suits_the_strategy() {
     assert_eq!(at("prius_c"), (0.5, Some(2.0)));
     assert_eq!(at("jlu_bev"), (0.5, None));
 }
+
+/// The battery balance accounts for the strategy's share of a hybrid's fuel
+/// gap. On the warm phases the car draws its battery down; a replayed
+/// strategy that keeps that energy burns fuel for it. Valued at the model's
+/// own margin, the gap at the car's balance (the one `emsc gap` works on)
+/// comes within 2.5 points of the measured split's (which imposes the car's
+/// balance by construction), for the strategy as shipped and as identified,
+/// each much closer than the gap as replayed. Nothing is calibrated (no base runs), so only the strategy
+/// differs between the three replays.
+#[test]
+fn battery_balance_accounts_for_the_strategy_share_on_co2mpas() {
+    use crate::gap_support::{co2mpas_run, CO2MPAS_DT};
+    use emsc::gap::{diagnose, Config, Input as GapInput};
+    use emsc::hcu::Controller;
+    let found = identify::identify(&Input {
+        setup: &setup_with(&strategy()),
+        fit: &[run()],
+        holdout: &[],
+        held_windows: &[],
+        held_steps: &[],
+    })
+    .unwrap();
+    let spec = setup_with(&strategy()).vehicle.spec.clone();
+    let warm = co2mpas_run().window(HIGH.0, f64::INFINITY).unwrap();
+    let gap = |text: &str, measured_split: bool| {
+        let s = setup_with_dt(text, CO2MPAS_DT);
+        let chunk = s.compiled.chunk.clone();
+        let make = move || -> Box<dyn Controller> { Box::new(emsc::vm::Vm::new(chunk.clone()).unwrap()) };
+        let cfg = Config {
+            effects: vec![],
+            measured_split,
+            strategy_effect: false,
+            ..Config::default()
+        };
+        let input = GapInput {
+            spec: &spec,
+            make: &make,
+            base: vec![],
+            target: vec![warm.clone()],
+            holdout: vec![],
+        };
+        diagnose(&input, &cfg).unwrap()
+    };
+    let split = gap(&strategy(), true);
+    assert!(split.battery_balance.is_none(), "the split imposes the car's balance");
+    let g_split = split.gap.target.before.mean_rel_error;
+    for (name, text) in [("shipped", strategy()), ("identified", found.text.clone())] {
+        let r = gap(&text, false);
+        let b = r.battery_balance.expect("a hybrid logging battery power and CO2");
+        let run = &b.runs[0];
+        eprintln!(
+            "{name}: drawn car {:.0} Wh, model {:.0} Wh, worth {:.0} Wh fuel (engine {:.3}, machines {:.3}); gap {:+.4} -> {:+.4} at the car's balance; measured split {g_split:+.4}",
+            run.car_drawn_kwh * 1e3,
+            run.model_drawn_kwh * 1e3,
+            run.fuel_worth_kwh * 1e3,
+            run.engine_marginal_eff,
+            run.machine_eff,
+            run.gap,
+            run.gap_at_car_balance
+        );
+        // The report's gap is the one at the car's balance; the car drew
+        // more than the model, so the model's fuel as replayed holds the
+        // worth of what it kept.
+        assert!((run.gap_at_car_balance - r.gap.target.before.mean_rel_error).abs() < 1e-9);
+        assert!(run.car_drawn_kwh > run.model_drawn_kwh && run.fuel_worth_kwh > 0.0);
+        assert!((0.25..0.5).contains(&run.engine_marginal_eff) && (0.6..1.0).contains(&run.machine_eff));
+        let (off, off_corrected) = ((run.gap - g_split).abs(), (run.gap_at_car_balance - g_split).abs());
+        assert!(
+            off_corrected <= 0.025 && off_corrected < 0.5 * off,
+            "{name}: {off} -> {off_corrected}"
+        );
+    }
+}
