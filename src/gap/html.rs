@@ -209,7 +209,7 @@ pub fn page(r: &Report) -> String {
     let mut s = String::new();
     let _ = write!(
         s,
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>emsc gap: {}</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} pre{{background:#f4f4f4;padding:8px;white-space:pre-wrap}}</style></head><body>",
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>emsc gap: {}</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} pre{{background:#f4f4f4;padding:8px;white-space:pre-wrap}} td,th{{padding:2px 10px;text-align:right}} td{{white-space:nowrap}} table{{border-collapse:collapse}} tr:nth-child(even){{background:#f4f4f4}}</style></head><body>",
         esc(&r.vehicle)
     );
     let _ = write!(s, "<h1>emsc gap — {}</h1><p>{}</p>", esc(&r.vehicle), esc(&r.verdict));
