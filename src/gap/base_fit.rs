@@ -56,7 +56,7 @@ pub(super) fn calibrate(
         .collect();
     let bw = weights(&inp.base, &sims0);
     let mut undetermined = Vec::new();
-    loop {
+    let (cur, std_errors) = loop {
         let cur = fit_effects(inp, cfg, cat, &base_idx, &bw, &sims0)?;
         let std_errors = std_errors(cat, &inp.base, &cur, &bw);
         // A parameter the base runs do not determine was moved along a
@@ -77,35 +77,37 @@ pub(super) fn calibrate(
                 (worst > 1.0).then_some((*j, se, worst))
             })
             .max_by(|a, b| a.2.total_cmp(&b.2));
-        if let Some((j, se, _)) = loosest {
-            undetermined.push((j, se.clone()));
-            base_idx.retain(|&i| i != j);
-            continue;
+        match loosest {
+            Some((j, se, _)) => {
+                undetermined.push((j, se.clone()));
+                base_idx.retain(|&i| i != j);
+            }
+            None => break (cur, std_errors),
         }
-        let before = gap_set(&inp.base, &sims0, inp.spec);
-        let after = gap_set(&inp.base, &cur.sims, inp.spec);
-        // Never worse: a fit that does not lower the energy error is not kept.
-        if !cur.params.is_empty() && after.energy_rel_error_mean_abs > before.energy_rel_error_mean_abs {
-            return Ok(BaseCalibration {
-                params: Vec::new(),
-                fx: RunEffects::default(),
-                after: before.clone(),
-                before,
-                kept_uncalibrated: true,
-                std_errors: Vec::new(),
-                undetermined,
-            });
-        }
+    };
+    let before = gap_set(&inp.base, &sims0, inp.spec);
+    let after = gap_set(&inp.base, &cur.sims, inp.spec);
+    // Never worse: a fit that does not lower the energy error is not kept.
+    if !cur.params.is_empty() && after.energy_rel_error_mean_abs > before.energy_rel_error_mean_abs {
         return Ok(BaseCalibration {
+            params: Vec::new(),
+            fx: RunEffects::default(),
+            after: before.clone(),
             before,
-            after,
-            params: cur.params,
-            fx: cur.fx,
-            kept_uncalibrated: false,
-            std_errors,
+            kept_uncalibrated: true,
+            std_errors: Vec::new(),
             undetermined,
         });
     }
+    Ok(BaseCalibration {
+        before,
+        after,
+        params: cur.params,
+        fx: cur.fx,
+        kept_uncalibrated: false,
+        std_errors,
+        undetermined,
+    })
 }
 
 /// Damped Gauss-Newton over the base effects `base_idx`, from the model as

@@ -122,7 +122,9 @@ fn fuel_at_car_balance(raw: &mut Vec<(Channel, Vec<Vec<f64>>)>, g_per_j: f64, p:
         }
     };
     for (j, col) in bp.into_iter().enumerate() {
-        let fuel = &mut raw[fi].1[j];
+        let Some(fuel) = raw[fi].1.get_mut(j) else {
+            continue;
+        };
         if col.is_empty() {
             continue;
         }
