@@ -58,10 +58,14 @@ fn secs(x: Option<f64>) -> String {
     x.map(|s| format!("{s:.1} s")).unwrap_or_else(|| "n/a".into())
 }
 
+fn signed_secs(x: Option<f64>) -> String {
+    x.map(|s| format!("{s:+.1} s")).unwrap_or_else(|| "n/a".into())
+}
+
 fn line(out: &mut String, label: &str, a: &Agreement) {
     let _ = writeln!(
         out,
-        "  {label:<22} on-agreement {}  F1 {:.3}  on-share log {} / replica {}  starts matched {}/{} (median {}, p90 {})  stops {}/{} (median {})",
+        "  {label:<22} on-agreement {}  F1 {:.3}  on-share log {} / replica {}  starts matched {}/{} (median {}, p90 {}, bias {})  stops {}/{} (median {}, bias {})",
         pct(a.engine_on_agreement),
         a.engine_on_f1,
         pct(a.logged_on_share),
@@ -70,9 +74,11 @@ fn line(out: &mut String, label: &str, a: &Agreement) {
         a.starts.logged,
         secs(a.starts.median_abs_s),
         secs(a.starts.p90_abs_s),
+        signed_secs(a.starts.mean_s),
         a.stops.matched,
         a.stops.logged,
         secs(a.stops.median_abs_s),
+        signed_secs(a.stops.mean_s),
     );
 }
 

@@ -324,11 +324,15 @@ fn heat_map(a: &Agreement, out: &mut String) -> Res {
     Ok(())
 }
 
+fn bias(x: Option<f64>) -> String {
+    x.map(|x| format!("{x:+.1} s")).unwrap_or_else(|| "n/a".into())
+}
+
 fn agreement_row(out: &mut String, label: &str, a: &Agreement, tree: Option<f64>) {
     let t = tree.map(|x| format!("{:.1} %", 100.0 * x)).unwrap_or_default();
     let _ = write!(
         out,
-        "<tr><td>{}</td><td>{:.1} %</td><td>{:.3}</td><td>{}/{}</td><td>{}</td><td>{}</td></tr>",
+        "<tr><td>{}</td><td>{:.1} %</td><td>{:.3}</td><td>{}/{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
         esc(label),
         100.0 * a.engine_on_agreement,
         a.engine_on_f1,
@@ -338,6 +342,8 @@ fn agreement_row(out: &mut String, label: &str, a: &Agreement, tree: Option<f64>
             .median_abs_s
             .map(|x| format!("{x:.1} s"))
             .unwrap_or_else(|| "n/a".into()),
+        bias(a.starts.mean_s),
+        bias(a.stops.mean_s),
         t
     );
 }
@@ -370,7 +376,7 @@ pub fn page(r: &Report, p: &Pictures) -> String {
             v.join(", ")
         })
     );
-    s += "<h2>Engine-on agreement (outside ±1 s of the log's starts and stops)</h2><table><tr><th></th><th>agreement</th><th>F1</th><th>starts matched</th><th>median start error</th><th>depth-4 tree</th></tr>";
+    s += "<h2>Engine-on agreement (outside ±1 s of the log's starts and stops)</h2><table><tr><th></th><th>agreement</th><th>F1</th><th>starts matched</th><th>median start error</th><th>start bias</th><th>stop bias</th><th>depth-4 tree</th></tr>";
     agreement_row(&mut s, "fit runs, prior", &r.fit_prior, None);
     agreement_row(&mut s, "fit runs, identified", &r.fit_identified, Some(r.baseline.fit));
     if let (Some(a), Some(b)) = (&r.held_windows_prior, &r.held_windows_identified) {

@@ -73,6 +73,8 @@ pub struct Timing {
     pub matched: usize,
     pub median_abs_s: Option<f64>,
     pub p90_abs_s: Option<f64>,
+    /// Mean of the signed errors: the replica's bias (− it switches before the car).
+    pub mean_s: Option<f64>,
 }
 
 /// Agreement in one speed × wheel power cell.
@@ -332,6 +334,7 @@ impl Tally {
                 matched: a.len(),
                 median_abs_s: quantile(&a, 0.5),
                 p90_abs_s: quantile(&a, 0.9),
+                mean_s: (!errs.is_empty()).then(|| errs.iter().sum::<f64>() / errs.len() as f64),
             }
         };
         let share = |x: usize| {
