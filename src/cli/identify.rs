@@ -148,9 +148,9 @@ fn text(r: &Report) -> String {
         let _ = write!(o, ", held out {}", pct(x));
     }
     o.push('\n');
-    for (label, a) in [
-        ("fit runs", Some(&r.fit_identified)),
-        ("held out", r.holdout_identified.as_ref()),
+    for (label, prior, a) in [
+        ("fit runs", Some(&r.fit_prior), Some(&r.fit_identified)),
+        ("held out", r.holdout_prior.as_ref(), r.holdout_identified.as_ref()),
     ] {
         let Some(a) = a else { continue };
         if let (Some(e), Some(s)) = (a.machine_power_rmse_w, a.machine_power_rms_w) {
@@ -159,6 +159,16 @@ fn text(r: &Report) -> String {
                 "  machine power error ({label}): RMSE {:.2} kW of RMS {:.2} kW",
                 e / 1e3,
                 s / 1e3
+            );
+        }
+        if let (Some(e), Some(s)) = (a.engine_torque_rmse_nm, a.engine_torque_rms_nm) {
+            let before = prior
+                .and_then(|p| p.engine_torque_rmse_nm)
+                .map(|x| format!("{x:.1} → "))
+                .unwrap_or_default();
+            let _ = writeln!(
+                o,
+                "  engine torque error from the logged fuel ({label}): RMSE {before}{e:.1} N·m of RMS {s:.1} N·m"
             );
         }
     }

@@ -36,6 +36,10 @@ pub struct LogRun {
     pub machine_power_w: Option<Vec<f64>>,
     /// The standstill baseline taken off the battery power, W.
     pub baseline_w: f64,
+    /// Engine torque according to the log, N·m: the fuel map inverted at the
+    /// logged engine speed and fuel rate (NaN where the engine is off or the
+    /// rate is outside the map); `None` without a per-step fuel or CO2 rate.
+    pub engine_torque_nm: Option<Vec<f64>>,
     /// Assumptions made for inputs the log does not hold.
     pub assumed: Vec<String>,
 }
@@ -358,6 +362,7 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
         }
         p.iter().map(|x| x - baseline_w).collect()
     });
+    let engine_torque_nm = engine_torque(run, plant, n_eng, &engine_on, coolant);
     Ok(LogRun {
         name: run.name.clone(),
         dt_s: dt,
@@ -365,6 +370,47 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
         engine_on,
         machine_power_w,
         baseline_w,
+        engine_torque_nm,
         assumed,
     })
+}
+
+/// The engine torque a logged fuel (or CO2) rate implies at the logged
+/// engine speed: the torque at which the vehicle's fuel map gives that rate
+/// (bisection; the map rises with torque). A rate known only per phase
+/// (spread over it) says nothing per step and is not used.
+fn engine_torque(run: &Run, plant: &Plant, n_eng: &[f64], on: &[bool], coolant: Option<&[f64]>) -> Option<Vec<f64>> {
+    let unit = plant.engine.as_ref()?;
+    let e = &unit.engine;
+    let (rate, per_g) = [
+        (Channel::FuelRate, 1.0),
+        (Channel::Co2Rate, 1.0 / unit.engine.fuel.co2_per_fuel()),
+    ]
+    .into_iter()
+    .find(|(c, _)| run.has(*c) && !run.is_coarse(*c))
+    .and_then(|(c, k)| run.get(c).map(|x| (x, k)))?;
+    let out = (0..run.n.min(n_eng.len()))
+        .map(|k| {
+            let (w, fuel) = (n_eng[k], rate[k] * per_g);
+            if !on[k] || w.is_nan() || w <= 0.0 || !fuel.is_finite() {
+                return f64::NAN;
+            }
+            let cw = coolant.map(|c| e.cold_weight(c[k])).unwrap_or(0.0);
+            let (mut lo, mut hi) = (0.0f64, e.torque_max_nm(w));
+            let at = |t: f64| e.fuel_rate_gps(w, t, cw);
+            if hi.is_nan() || hi <= 0.0 || fuel < at(lo) || fuel > at(hi) {
+                return f64::NAN;
+            }
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                if at(mid) < fuel {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            0.5 * (lo + hi)
+        })
+        .collect();
+    Some(out)
 }

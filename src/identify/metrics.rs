@@ -117,6 +117,11 @@ pub struct Agreement {
     pub machine_power_rmse_w: Option<f64>,
     /// RMS of the logged machines' power, W (the scale of the error above).
     pub machine_power_rms_w: Option<f64>,
+    /// RMS error of the engine torque against the torque the log's fuel rate
+    /// implies, N·m, over the compared samples with both engines on; and the
+    /// RMS of the logged torque. `null` without a per-step fuel or CO2 rate.
+    pub engine_torque_rmse_nm: Option<f64>,
+    pub engine_torque_rms_nm: Option<f64>,
     pub cells: Vec<Cell>,
 }
 
@@ -190,6 +195,10 @@ pub struct Tally {
     power_n: usize,
     /// Some counted run logs battery power (the power figures pool those runs).
     has_power: bool,
+    /// Engine torque: squared error, squared logged torque, samples.
+    trq_sq_err: f64,
+    trq_sq_ref: f64,
+    trq_n: usize,
     /// (samples, agree, logged on) per cell, speed-major.
     cells: Vec<(usize, usize, usize)>,
 }
@@ -213,6 +222,9 @@ impl Default for Tally {
             sq_ref: 0.0,
             power_n: 0,
             has_power: false,
+            trq_sq_err: 0.0,
+            trq_sq_ref: 0.0,
+            trq_n: 0,
             cells: vec![(0, 0, 0); (SPEED_EDGES_KMH.len() + 1) * (POWER_EDGES_KW.len() + 1)],
         }
     }
@@ -271,6 +283,13 @@ impl Tally {
                 continue;
             }
             self.compared += 1;
+            if let (Some(t), Some(&ours)) = (&log.engine_torque_nm, d.engine_torque_nm.get(k)) {
+                if m_on && r_on && t[k].is_finite() && ours.is_finite() {
+                    self.trq_sq_err += (ours - t[k]).powi(2);
+                    self.trq_sq_ref += t[k] * t[k];
+                    self.trq_n += 1;
+                }
+            }
             self.agree += (m_on == r_on) as usize;
             self.tp += (m_on && r_on) as usize;
             self.fp += (!m_on && r_on) as usize;
@@ -381,6 +400,8 @@ impl Tally {
             confusion: self.confusion,
             machine_power_rmse_w: has_p.then(|| (self.sq_err / self.power_n as f64).sqrt()),
             machine_power_rms_w: has_p.then(|| (self.sq_ref / self.power_n as f64).sqrt()),
+            engine_torque_rmse_nm: (self.trq_n > 0).then(|| (self.trq_sq_err / self.trq_n as f64).sqrt()),
+            engine_torque_rms_nm: (self.trq_n > 0).then(|| (self.trq_sq_ref / self.trq_n as f64).sqrt()),
             cells,
         }
     }

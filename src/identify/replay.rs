@@ -17,6 +17,8 @@ pub struct Decisions {
     /// Electrical power of the machines for the torques it requested
     /// (clamped to their limits), W, discharge +.
     pub machine_power_w: Vec<f64>,
+    /// Engine torque it requested, within the engine's full load, N·m.
+    pub engine_torque_nm: Vec<f64>,
     pub mode: Vec<Mode>,
 }
 
@@ -26,6 +28,7 @@ impl Decisions {
         Decisions {
             engine_on: Vec::with_capacity(n),
             machine_power_w: Vec::with_capacity(n),
+            engine_torque_nm: Vec::with_capacity(n),
             mode: Vec::with_capacity(n),
         }
     }
@@ -80,6 +83,7 @@ pub fn replay(vm: &mut Vm, plant: &Plant, log: &LogRun, out: &mut Decisions) {
     vm.reset();
     out.engine_on.clear();
     out.machine_power_w.clear();
+    out.engine_torque_nm.clear();
     out.mode.clear();
     let crank_s = plant
         .engine
@@ -116,6 +120,8 @@ pub fn replay(vm: &mut Vm, plant: &Plant, log: &LogRun, out: &mut Decisions) {
         };
         out.engine_on.push(on);
         out.machine_power_w.push(p);
+        out.engine_torque_nm
+            .push(o.engine_torque_req_nm.clamp(0.0, i.engine_torque_max_nm.max(0.0)));
         out.mode.push(o.mode);
     }
 }

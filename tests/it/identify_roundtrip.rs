@@ -71,6 +71,20 @@ fn v3_round_trip() {
         hi.stops
     );
     eprintln!("evaluations {}", r.evaluations);
+    // The engine torque the logged fuel implies: the identified split is
+    // closer to it than the prior, on runs it never saw; the truth's own
+    // values set the floor (1 Hz means of a torque that changes within
+    // the second).
+    let (_, floor) = identify::replay_runs(&setup(&truth, DT_FIT, 50.0), &hold).unwrap();
+    let trq = |a: &identify::Agreement| a.engine_torque_rmse_nm.expect("the logs carry the fuel rate");
+    eprintln!(
+        "engine torque from the logged fuel, held out: RMSE {:.1} -> {:.1} N·m (truth {:.1}) of RMS {:.1} N·m",
+        trq(hp),
+        trq(hi),
+        trq(&floor),
+        hi.engine_torque_rms_nm.unwrap_or(f64::NAN)
+    );
+    assert!(trq(hi) < 0.8 * trq(hp) && trq(hi) <= 1.1 * trq(&floor));
     // The written file checks clean and carries the fitted values.
     let out = setup(&found.text, DT_FIT, 50.0);
     assert!(out

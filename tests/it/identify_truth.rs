@@ -226,6 +226,9 @@ pub fn co2_for(stem: &str, strategy: &str, s: &Spec) -> f64 {
     c.iter().sum::<f64>() * DT_TRUTH
 }
 
+/// The logged channels that carry noise (the first ones of the CSV).
+const NOISY_CHANNELS: usize = 6;
+
 pub const MAP: &str = r#"(dataset: "v3_truth", time: (column: "time_s", unit: "s"), align_max_lag_s: 0.0, channels: [
   (channel: speed, column: "speed_kmh", unit: "km/h"),
   (channel: engine_speed, column: "engine_speed_rpm", unit: "rpm"),
@@ -233,10 +236,13 @@ pub const MAP: &str = r#"(dataset: "v3_truth", time: (column: "time_s", unit: "s
   (channel: battery_current, column: "battery_current_a", unit: "A"),
   (channel: battery_voltage, column: "battery_voltage_v", unit: "V"),
   (channel: coolant_temp, column: "coolant_temp_c", unit: "degC"),
+  (channel: fuel_rate, column: "fuel_rate_gps", unit: "g/s"),
 ])"#;
 
 /// The truth driven over `s`, logged at 1 Hz (means over each second) with
 /// noise (speed σ 0.2 km/h, current σ 1 A), imported through the column map.
+/// The fuel rate is logged too: it gives the engine torque the replica's is
+/// compared with.
 pub fn measured(truth: &str, s: &Spec, seed: u64) -> Run {
     measured_for(V3, truth, s, seed)
 }
@@ -253,8 +259,9 @@ pub fn measured_for(stem: &str, truth: &str, s: &Spec, seed: u64) -> Run {
         "battery_current_a",
         "battery_voltage_v",
         "coolant_temp_c",
+        "fuel_rate_gps",
     ];
-    let noise = [0.2, 0.0, 0.0, 1.0, 0.0, 0.0];
+    let noise = [0.2, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
     let data: Vec<&[f64]> = cols.iter().map(|c| tr.by_name(c).unwrap()).collect();
     let mut rng = Rng(seed);
     let mut csv = format!("time_s,{}\n", cols.join(","));
@@ -267,9 +274,12 @@ pub fn measured_for(stem: &str, truth: &str, s: &Spec, seed: u64) -> Run {
         // one-step torque transients at every cycle second, and bias every
         // integral of the current).
         let (a, b) = (k.saturating_sub(every / 2), (k + every / 2).min(n));
-        for (d, sd) in data.iter().zip(noise) {
+        for (i, (d, sd)) in data.iter().zip(noise).enumerate() {
             let mean = d[a..b].iter().sum::<f64>() / (b - a) as f64;
-            write!(csv, ",{:.4}", mean + sd * rng.n()).unwrap();
+            // The fuel meter's own noise is left out (and draws nothing,
+            // so the other channels keep their noise sequence).
+            let z = if i < NOISY_CHANNELS { rng.n() } else { 0.0 };
+            write!(csv, ",{:.4}", mean + sd * z).unwrap();
         }
         csv.push('\n');
     }
