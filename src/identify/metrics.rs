@@ -195,6 +195,9 @@ pub struct Tally {
     power_n: usize,
     /// Some counted run logs battery power (the power figures pool those runs).
     has_power: bool,
+    /// Compare the engine torque (a reported figure; the search's cost
+    /// does not use it, so its tallies skip it).
+    torque: bool,
     /// Engine torque: squared error, squared logged torque, samples.
     trq_sq_err: f64,
     trq_sq_ref: f64,
@@ -222,6 +225,7 @@ impl Default for Tally {
             sq_ref: 0.0,
             power_n: 0,
             has_power: false,
+            torque: true,
             trq_sq_err: 0.0,
             trq_sq_ref: 0.0,
             trq_n: 0,
@@ -231,6 +235,15 @@ impl Default for Tally {
 }
 
 impl Tally {
+    /// A tally for the search's cost: the reported-only engine torque
+    /// comparison is skipped.
+    pub fn for_cost() -> Tally {
+        Tally {
+            torque: false,
+            ..Tally::default()
+        }
+    }
+
     /// Add one run (`mask`: which steps count, e.g. the held-out blocks; `None`: all).
     pub fn add(&mut self, log: &LogRun, d: &Decisions, mask: Option<&[bool]>) {
         self.add_with(log, d, mask, true)
@@ -283,7 +296,7 @@ impl Tally {
                 continue;
             }
             self.compared += 1;
-            if let (Some(t), Some(&ours)) = (&log.engine_torque_nm, d.engine_torque_nm.get(k)) {
+            if let (true, Some(t), Some(&ours)) = (self.torque, &log.engine_torque_nm, d.engine_torque_nm.get(k)) {
                 if m_on && r_on && t[k].is_finite() && ours.is_finite() {
                     self.trq_sq_err += (ours - t[k]).powi(2);
                     self.trq_sq_ref += t[k] * t[k];

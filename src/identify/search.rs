@@ -126,7 +126,7 @@ impl<'a> Problem<'a> {
         *self.evaluations.borrow_mut() += 1;
         let mut vm = self.vm_at(x)?;
         let mut bufs = self.bufs.borrow_mut();
-        let mut t = Tally::default();
+        let mut t = Tally::for_cost();
         for (i, log) in self.runs.iter().enumerate() {
             replay(&mut vm, self.plant, log, &mut bufs[i]);
             t.add_with(log, &bufs[i], self.masks[i].as_deref(), true);
