@@ -18,6 +18,7 @@
 use super::columns::Channel;
 use super::import::Run;
 use super::replay::Sim;
+use super::report::GapSet;
 use super::residual;
 use crate::sim::trace::{col, Trace};
 use crate::sim::Plant;
@@ -194,22 +195,16 @@ pub struct BatteryBalance {
 }
 
 /// The balance of each run whose replay was brought to the car's balance;
-/// `None` when there is none. `fuel_kwh` converts the integral of a primary
-/// channel (g of fuel or CO2) into fuel energy, `lhv_j_per_g` fuel into it.
-pub fn compare(
-    runs: &[Run],
-    sims: &[Sim],
-    fuel_kwh: &dyn Fn(Channel, f64) -> f64,
-    lhv_j_per_g: f64,
-) -> Option<BatteryBalance> {
+/// `None` when there is none. `gaps` are those runs' gaps (at the car's
+/// balance) as the report gives them; `lhv_j_per_g` turns fuel into energy.
+pub fn compare(runs: &[Run], sims: &[Sim], gaps: &GapSet, lhv_j_per_g: f64) -> Option<BatteryBalance> {
     let out: Vec<BalanceRun> = runs
         .iter()
         .zip(sims)
         .filter_map(|(r, s)| {
             let q = s.equivalence?;
-            let prim = residual::primary(r, s)?;
-            let measured = fuel_kwh(prim, residual::integral(r.get(prim)?, r.dt_s));
-            let at_balance = fuel_kwh(prim, residual::integral(&s.ch[&prim], r.dt_s));
+            let g = gaps.per_run.iter().find(|g| g.run == r.name)?;
+            let (measured, at_balance) = (g.measured_kwh, g.simulated_kwh);
             let worth = q.worth_fuel_g * lhv_j_per_g / 3.6e6;
             if !(measured > 0.0 && at_balance.is_finite()) {
                 return None;

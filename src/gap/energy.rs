@@ -6,24 +6,25 @@ use super::replay::Sim;
 use super::report::{GapRun, GapSet};
 use super::residual;
 
-pub(super) fn lhv_j_per_g(spec: &crate::vehicle::VehicleSpec) -> f64 {
+/// The fuel the vehicle's engine burns (gasoline without an engine).
+fn fuel(spec: &crate::vehicle::VehicleSpec) -> crate::physics::engine::Fuel {
     use crate::physics::engine::Fuel;
     match spec.engine.as_ref().map(|e| e.fuel) {
-        Some(crate::vehicle::spec::FuelKind::Diesel) => Fuel::Diesel.lhv_j_per_g(),
-        _ => Fuel::Gasoline.lhv_j_per_g(),
+        Some(crate::vehicle::spec::FuelKind::Diesel) => Fuel::Diesel,
+        _ => Fuel::Gasoline,
     }
+}
+
+pub(super) fn lhv_j_per_g(spec: &crate::vehicle::VehicleSpec) -> f64 {
+    fuel(spec).lhv_j_per_g()
 }
 
 pub(super) fn co2_per_fuel(spec: &crate::vehicle::VehicleSpec) -> f64 {
-    use crate::physics::engine::Fuel;
-    match spec.engine.as_ref().map(|e| e.fuel) {
-        Some(crate::vehicle::spec::FuelKind::Diesel) => Fuel::Diesel.co2_per_fuel(),
-        _ => Fuel::Gasoline.co2_per_fuel(),
-    }
+    fuel(spec).co2_per_fuel()
 }
 
 /// Energy of a run's primary channel in kWh.
-pub(super) fn kwh(c: Channel, integral: f64, spec: &crate::vehicle::VehicleSpec) -> f64 {
+fn kwh(c: Channel, integral: f64, spec: &crate::vehicle::VehicleSpec) -> f64 {
     match c {
         Channel::BatteryPower => integral / 3.6e6,
         Channel::FuelRate => integral * lhv_j_per_g(spec) / 3.6e6,

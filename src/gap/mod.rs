@@ -267,15 +267,11 @@ pub fn diagnose_with(
     } else {
         decisions::compare(&inp.target, &sims_t, idle)
     };
+    let gaps_t = energy::gap_set(&inp.target, &sims_t, inp.spec);
     let battery_balance = if cfg.measured_split {
         None
     } else {
-        balance::compare(
-            &inp.target,
-            &sims_t,
-            &|c, x| energy::kwh(c, x, inp.spec),
-            energy::lhv_j_per_g(inp.spec),
-        )
+        balance::compare(&inp.target, &sims_t, &gaps_t, energy::lhv_j_per_g(inp.spec))
     };
     // 4. Why: greedy selection on the target runs, refined with closed-loop re-runs.
     let allowed: Vec<bool> = cat.iter().map(|e| cfg.effects.contains(&e.id())).collect();
@@ -295,7 +291,7 @@ pub fn diagnose_with(
     // An effect whose closed-loop re-run widens the target's held-out gap
     // is not kept (the last chosen goes first; the selection judged it
     // linearised around the base replay).
-    let gap_before_t = energy::gap_set(&inp.target, &sims_t, inp.spec).energy_rel_error_mean_abs;
+    let gap_before_t = gaps_t.energy_rel_error_mean_abs;
     let mut dropped = Vec::new();
     let (fit, th_t, after_t) = loop {
         let fit = Fitting {

@@ -384,7 +384,7 @@ fn engine_torque(run: &Run, plant: &Plant, n_eng: &[f64], on: &[bool], coolant: 
     let e = &unit.engine;
     let (rate, per_g) = [
         (Channel::FuelRate, 1.0),
-        (Channel::Co2Rate, 1.0 / unit.engine.fuel.co2_per_fuel()),
+        (Channel::Co2Rate, 1.0 / e.fuel.co2_per_fuel()),
     ]
     .into_iter()
     .find(|(c, _)| run.has(*c) && !run.is_coarse(*c))
