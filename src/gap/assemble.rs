@@ -131,7 +131,17 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
     // around the strategy as written, so they are said to be conditional.
     let verdict = match &strategy {
         Some(st) if st.named => format!(
-            "the strategy is named first (held-out gain {:.1} %, score {:.3} with {} identified values): its re-identified calibration takes the target held-out gap {:.1} % → {:.1} %{}; re-identify it (`emsc identify`) and diagnose again before reading the physical effects ({})",
+            "the strategy is named first{} (held-out gain {:.1} %, score {:.3} with {} identified values): its re-identified calibration takes the target held-out gap {:.1} % → {:.1} %{}; re-identify it (`emsc identify`) and diagnose again before reading the physical effects ({})",
+            match st.joint.iter().find(|j| Some(&j.effect) == st.named_with.as_ref()) {
+                Some(j) => format!(
+                    ", together with {} (the pair's held-out gain {:.1} %, score {:.3}, gap {:.1} % linearised)",
+                    j.effect,
+                    j.gain * 100.0,
+                    j.score,
+                    j.gap_after * 100.0
+                ),
+                None => String::new(),
+            },
             st.gain * 100.0,
             st.score,
             st.identified_values,

@@ -148,6 +148,25 @@ pub fn stats(rs: &RunState, sig: &Sig, p: usize, l: usize) -> [Stats; 2] {
     out
 }
 
+/// The statistics of parity `par` summed over runs: each item is a run's
+/// state, its signature and its window length. `None` without any run.
+pub fn stats_sum<'a>(
+    runs: impl Iterator<Item = (&'a RunState, &'a Sig, usize)>,
+    p: usize,
+    par: usize,
+) -> Option<Stats> {
+    let mut tot: Option<Stats> = None;
+    for (rs, sig, l) in runs {
+        let [even, odd] = stats(rs, sig, p, l);
+        let s = if par == 0 { even } else { odd };
+        match &mut tot {
+            Some(t) => t.add(&s),
+            None => tot = Some(s),
+        }
+    }
+    tot
+}
+
 /// Bounded least squares: minimise θᵀAθ − 2bᵀθ (+ a tiny ridge) with θ
 /// inside `bounds`. Active set: a parameter that leaves its bounds is fixed
 /// at the bound and the others are solved again (clamping after an

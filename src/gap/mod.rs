@@ -25,6 +25,7 @@ pub mod follow;
 pub mod forecast;
 mod holdout;
 pub mod html;
+pub mod joint;
 mod refine;
 pub mod replay;
 pub mod report;
@@ -323,9 +324,17 @@ pub fn diagnose_with(
     // 5b. The strategy effect, judged on the blocks its identification held out.
     let strategy = match (strategy, cfg.strategy_effect && !cfg.measured_split) {
         (Some(s), true) => {
-            strategy::evaluate(inp, s, &fx_t, &sims_t, cfg.select.penalty_per_param, idle)?.map(|mut e| {
+            let pairing = strategy::Pairing {
+                cat: &cat,
+                allowed: &allowed,
+                w: &w,
+            };
+            strategy::evaluate(inp, s, &fx_t, &sims_t, cfg.select.penalty_per_param, idle, &pairing)?.map(|mut e| {
                 let best_physical = sel.chosen.first().map(|c| c.score).unwrap_or(f64::NEG_INFINITY);
-                e.named = e.score > cfg.select.margin && e.score > best_physical;
+                let pair = e.joint.first().filter(|j| j.score > e.score);
+                let best = pair.map(|j| j.score).unwrap_or(e.score);
+                e.named = best > cfg.select.margin && best > best_physical;
+                e.named_with = pair.filter(|_| e.named).map(|j| j.effect.clone());
                 e
             })
         }

@@ -519,6 +519,28 @@ impl Report {
                     v.unit
                 );
             }
+            // The pairs that do better than the strategy alone, best first.
+            for j in st.joint.iter().filter(|j| j.score > st.score).take(3) {
+                let th = |v: &[f64]| {
+                    v.iter()
+                        .map(|x| crate::identify::emit::short(*x))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                };
+                let _ = writeln!(
+                    s,
+                    "     {} strategy + {:<11} gain {:>6.1} %  score {:.3}  gap {:>5.1} → {:>5.1} %  {} = {} (even blocks) / {} (odd blocks)",
+                    if st.named_with.as_deref() == Some(j.effect.as_str()) { "#1" } else { "  " },
+                    j.effect,
+                    j.gain * 100.0,
+                    j.score,
+                    st.gap_before.energy_rel_error_mean_abs * 100.0,
+                    j.gap_after * 100.0,
+                    j.params.join(", "),
+                    th(&j.fitted_even),
+                    th(&j.fitted_odd),
+                );
+            }
         }
         let mut eff: Vec<&EffectReport> = self.effects.iter().collect();
         eff.sort_by(|a, b| {

@@ -70,7 +70,7 @@ pub struct Selection {
     pub rounds: usize,
 }
 
-fn window_steps(e: &dyn Effect, dt: f64) -> usize {
+pub(super) fn window_steps(e: &dyn Effect, dt: f64) -> usize {
     ((e.window_s() / dt).round() as usize).max(1)
 }
 

@@ -3,18 +3,23 @@
 //! judged like the physical effects on blocks it never saw. It is fitted
 //! twice, on the even and on the odd cross-validation blocks, and each
 //! replay is taken only on the blocks its fit held out; its held-out gain is
-//! the share of the block energy residual it removes, its score that gain
-//! less the selection's penalty per identified value.
+//! the share of the residual it removes on the selection's own measure
+//! (`joint.rs`), its score that gain less the selection's penalty per
+//! identified value. It is also scored paired with each physical effect.
 
+use super::columns::Channel;
+use super::effects::Effect;
 use super::energy::gap_set;
 use super::import::Run;
+use super::joint::{self, JointEffect, Replays};
 use super::replay::{replay, RunEffects, Sim};
 use super::report::GapSet;
-use super::{residual, GapError, Input};
+use super::{GapError, Input};
 use crate::hcu::Controller;
 use crate::identify::{self, search::Role, IdentifyError};
 use crate::setup::{load, Setup, SetupOptions};
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 
 /// Step the identification replays at (the runs are averaged onto it).
 const IDENTIFY_DT_S: f64 = 0.5;
@@ -33,7 +38,7 @@ pub struct ValueMove {
 /// The effect's evaluation.
 #[derive(Clone, Debug, serde::Serialize, schemars::JsonSchema)]
 pub struct StrategyEffect {
-    /// Share of the held-out block energy residual removed.
+    /// Share of the held-out residual removed (the selection's measure).
     pub gain: f64,
     /// Gain less the penalty per identified value.
     pub score: f64,
@@ -44,25 +49,16 @@ pub struct StrategyEffect {
     pub disagreement_before: Option<f64>,
     pub disagreement_after: Option<f64>,
     pub values: Vec<ValueMove>,
-    /// Named by the selection: its score beats the margin and every
-    /// physical effect's first-round score.
+    /// The strategy paired with each physical effect (`joint.rs`), best
+    /// score first.
+    pub joint: Vec<JointEffect>,
+    /// Named by the selection: its score (or its best pair's) beats the
+    /// margin and every physical effect's first-round score.
     pub named: bool,
+    /// The physical effect named with it, when the pair scores best.
+    pub named_with: Option<String>,
     #[serde(skip)]
     pub sims: Vec<Sim>,
-}
-
-/// Block energy residuals (primary channel) of every run.
-fn block_residuals(runs: &[Run], sims: &[Sim]) -> Vec<f64> {
-    let mut out = Vec::new();
-    for (r, s) in runs.iter().zip(sims) {
-        let Some(c) = residual::primary(r, s) else { continue };
-        let res = residual::residuals(r, s);
-        let Some(e) = res.get(&c) else { continue };
-        for (a, b) in r.block_ranges() {
-            out.push(e[a..b.min(e.len())].iter().sum::<f64>() * r.dt_s);
-        }
-    }
-    out
 }
 
 fn setup_at(s: &Setup, dt_s: f64, text: &str) -> Result<Setup, GapError> {
@@ -78,8 +74,16 @@ fn setup_at(s: &Setup, dt_s: f64, text: &str) -> Result<Setup, GapError> {
     .map_err(|e| GapError::Strategy { reason: format!("{e}") })
 }
 
+/// The physical effects the strategy may be paired with.
+pub(super) struct Pairing<'a> {
+    pub cat: &'a [Box<dyn Effect>],
+    pub allowed: &'a [bool],
+    pub w: &'a BTreeMap<Channel, f64>,
+}
+
 /// Evaluate the effect on the target runs (replayed with the base model
-/// effects `fx`, as `base_sims`). `None` when the strategy marks nothing free.
+/// effects `fx`, as `base_sims`), alone and paired with each physical
+/// effect. `None` when the strategy marks nothing free.
 pub(super) fn evaluate(
     inp: &Input<'_>,
     setup: &Setup,
@@ -87,6 +91,7 @@ pub(super) fn evaluate(
     base_sims: &[Sim],
     penalty_per_value: f64,
     idle_radps: Option<f64>,
+    pairing: &Pairing<'_>,
 ) -> Result<Option<StrategyEffect>, GapError> {
     let free = match identify::free_values(setup) {
         Ok(f) => f,
@@ -144,17 +149,12 @@ pub(super) fn evaluate(
     let for_even = replay_with(&odd.text)?;
     let for_odd = replay_with(&even.text)?;
     let sims: Vec<Sim> = for_even
-        .into_iter()
+        .iter()
+        .cloned()
         .zip(&for_odd)
         .zip(&inp.target)
         .map(|((e, o), r)| e.spliced(o, &r.parities()))
         .collect();
-    let sse = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
-    let (before, after) = (
-        sse(&block_residuals(&inp.target, base_sims)),
-        sse(&block_residuals(&inp.target, &sims)),
-    );
-    let gain = if before > 0.0 { 1.0 - after / before } else { 0.0 };
     let identified_values = even
         .report
         .values
@@ -174,6 +174,20 @@ pub(super) fn evaluate(
             fitted_odd: b.fitted,
         })
         .collect();
+    let scored = joint::evaluate(
+        &inp.target,
+        &Replays {
+            base: base_sims,
+            spliced: &sims,
+            fold: [&for_odd, &for_even],
+        },
+        pairing.cat,
+        pairing.allowed,
+        pairing.w,
+        identified_values,
+        penalty_per_value,
+    )?;
+    let gain = scored.gain;
     let dis = |s: &[Sim]| super::decisions::compare(&inp.target, s, idle_radps).map(|d| d.disagreement);
     Ok(Some(StrategyEffect {
         gain,
@@ -184,7 +198,9 @@ pub(super) fn evaluate(
         disagreement_before: dis(base_sims),
         disagreement_after: dis(&sims),
         values,
+        joint: scored.pairs,
         named: false,
+        named_with: None,
         sims,
     }))
 }

@@ -262,7 +262,13 @@ fn gap_decision_channel_on_co2mpas() {
                 .filter(|e| e.rank == Some(1))
                 .map(|e| e.cv_score)
                 .fold(f64::NEG_INFINITY, f64::max);
-            assert_eq!(st.named, st.score > 0.03 && st.score > best_physical);
+            let best = st
+                .joint
+                .first()
+                .map(|j| j.score)
+                .unwrap_or(f64::NEG_INFINITY)
+                .max(st.score);
+            assert_eq!(st.named, best > 0.03 && best > best_physical);
             assert!(!st.values.is_empty());
         }
         // The replay followed the logged speed (the follow check of the target run).

@@ -197,6 +197,14 @@ pub fn setup(strategy: &str, dt: f64, soc0_pct: f64) -> Setup {
 }
 
 pub fn setup_for(stem: &str, strategy: &str, dt: f64, soc0_pct: f64) -> Setup {
+    setup_with_vehicle(vehicle_of(stem), strategy, dt, soc0_pct)
+}
+
+pub fn setup_with_vehicle(vehicle: Vehicle, strategy: &str, dt: f64, soc0_pct: f64) -> Setup {
+    let stem = std::path::Path::new(&vehicle.file.name)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let opts = SetupOptions {
         dt_s: dt,
         plant: PlantOptions {
@@ -205,12 +213,7 @@ pub fn setup_for(stem: &str, strategy: &str, dt: f64, soc0_pct: f64) -> Setup {
         },
         ..Default::default()
     };
-    load(
-        vehicle_of(stem),
-        SourceFile::new(format!("{stem}.ems"), strategy),
-        &opts,
-    )
-    .unwrap_or_else(|e| panic!("{e:?}"))
+    load(vehicle, SourceFile::new(format!("{stem}.ems"), strategy), &opts).unwrap_or_else(|e| panic!("{e:?}"))
 }
 
 /// Closed-loop CO2 (g) of `strategy` on `s`.
@@ -248,7 +251,13 @@ pub fn measured(truth: &str, s: &Spec, seed: u64) -> Run {
 }
 
 pub fn measured_for(stem: &str, truth: &str, s: &Spec, seed: u64) -> Run {
-    let st = setup_for(stem, truth, DT_TRUTH, s.soc0_pct);
+    measured_with(vehicle_of(stem), truth, s, seed)
+}
+
+/// [`measured_for`] with the truth's own vehicle (e.g. one with a physical
+/// effect the model's file lacks).
+pub fn measured_with(vehicle: Vehicle, truth: &str, s: &Spec, seed: u64) -> Run {
+    let st = setup_with_vehicle(vehicle, truth, DT_TRUTH, s.soc0_pct);
     let cyc = cycle_of(s).resample(DT_TRUTH).unwrap();
     let r = simulate(&st.plant, &cyc, &mut st.controller(), &SimOptions::default());
     let tr = &r.trace;

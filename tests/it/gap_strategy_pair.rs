@@ -1,0 +1,111 @@
+//! The `strategy` effect paired with a physical one (`src/gap/joint.rs`):
+//! the car (synthetic) has both a strategy calibrated unlike the file's and
+//! an electrical load the model lacks. Judged on blocks neither fit saw,
+//! the pair must remove more of the residual than either alone.
+use crate::identify_truth::*;
+use emsc::diag::SourceFile;
+use emsc::gap::{diagnose_with, Config, Input};
+use emsc::hcu::Controller;
+use emsc::setup::Vehicle;
+
+/// The car's extra HV load over the vehicle file's 750 W, W.
+const EXTRA_LOAD_W: f64 = 600.0;
+
+fn heavier_aux() -> Vehicle {
+    let v = vehicle_of(V3);
+    let text = sub(
+        &v.file.text,
+        "aux_load_w: 750.0,",
+        &format!("aux_load_w: {},", 750.0 + EXTRA_LOAD_W),
+    );
+    Vehicle::parse(SourceFile::new(v.file.name.clone(), text)).unwrap()
+}
+
+#[test]
+fn strategy_and_a_missing_load_are_named_together() {
+    let truth = truth();
+    let target: Vec<_> = FIT
+        .iter()
+        .enumerate()
+        .map(|(i, s)| measured_with(heavier_aux(), &truth, s, 41 + i as u64))
+        .collect();
+    let base: Vec<_> = HOLDOUT
+        .iter()
+        .enumerate()
+        .map(|(i, s)| measured(&truth, s, 141 + i as u64))
+        .collect();
+    let s = setup(&marked(), DT_FIT, 50.0);
+    let spec = s.vehicle.spec.clone();
+    let chunk = s.compiled.chunk.clone();
+    let make = move || -> Box<dyn Controller> { Box::new(emsc::vm::Vm::new(chunk.clone()).unwrap()) };
+    let input = Input {
+        spec: &spec,
+        make: &make,
+        base,
+        target,
+        holdout: vec![],
+    };
+    let r = diagnose_with(&input, &Config::default(), Some(&s)).unwrap();
+    let st = r.strategy.as_ref().expect("the marked V3 strategy has free values");
+    for j in &st.joint {
+        println!(
+            "strategy + {}: gain {:.3}, score {:.3}, fitted {:?} / {:?}",
+            j.effect, j.gain, j.score, j.fitted_even, j.fitted_odd
+        );
+    }
+    println!("{}", r.to_text());
+    // The load the model lacks is found, with the strategy competing.
+    assert_eq!(
+        r.selected.first().map(String::as_str),
+        Some("aux_load"),
+        "{:?}",
+        r.selected
+    );
+    // The strategy's part is identified on either half of the blocks:
+    // the CD budget and the CS aim within 5 % of the truth's.
+    let moved = |name: &str| {
+        st.values
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("{name} not identified"))
+    };
+    for (name, truth) in [("e_cd_budget", TRUE_E_CD_KWH), ("soc_cs_aim", TRUE_SOC_AIM_PCT)] {
+        let v = moved(name);
+        for x in [v.fitted_even, v.fitted_odd] {
+            assert!((x - truth).abs() <= 0.05 * truth, "{name}: {x} against {truth}");
+        }
+    }
+    // Paired with the strategy the load is found too, in both folds, and
+    // the pair removes residual (on the selection's own measure).
+    let aux = st
+        .joint
+        .iter()
+        .find(|j| j.effect == "aux_load")
+        .expect("aux_load is paired");
+    assert!(
+        aux.gain > 0.0 && aux.fitted_even[0] > 0.0 && aux.fitted_odd[0] > 0.0,
+        "{aux:?}"
+    );
+    // One pair per physical effect the runs carry a signature of, best score first.
+    assert!(st.joint.windows(2).all(|w| w[0].score >= w[1].score));
+    assert!(st.joint.iter().all(|j| j.effect != "strategy"));
+    // Named only when the strategy (alone or paired) beats every physical
+    // effect's first-round score by the margin.
+    let best_physical = r
+        .effects
+        .iter()
+        .filter(|e| e.rank == Some(1))
+        .map(|e| e.cv_score)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let best = st
+        .joint
+        .first()
+        .map(|j| j.score)
+        .unwrap_or(f64::NEG_INFINITY)
+        .max(st.score);
+    assert_eq!(st.named, best > 0.03 && best > best_physical);
+    assert_eq!(
+        st.named_with.is_some(),
+        st.named && st.joint.first().is_some_and(|j| j.score > st.score)
+    );
+}
