@@ -1,7 +1,10 @@
 //! The `strategy` effect paired with a physical one (`src/gap/joint.rs`):
 //! the car (synthetic) has both a strategy calibrated unlike the file's and
-//! an electrical load the model lacks. Judged on blocks neither fit saw,
-//! the pair must remove more of the residual than either alone.
+//! an electrical load the model lacks. The load is found first; the
+//! strategy's part is identified on either half of the blocks; paired with
+//! the identified strategy the load is found again, and the strategy is
+//! named only by the selection's rule (here it is not: the pair removes
+//! less than the load alone, `docs/gap.md`).
 use crate::identify_truth::*;
 use emsc::diag::SourceFile;
 use emsc::gap::{diagnose_with, Config, Input};
@@ -22,7 +25,7 @@ fn heavier_aux() -> Vehicle {
 }
 
 #[test]
-fn strategy_and_a_missing_load_are_named_together() {
+fn a_missing_load_is_found_with_the_strategy_competing_and_paired() {
     let truth = truth();
     let target: Vec<_> = FIT
         .iter()
@@ -86,26 +89,5 @@ fn strategy_and_a_missing_load_are_named_together() {
         aux.gain > 0.0 && aux.fitted_even[0] > 0.0 && aux.fitted_odd[0] > 0.0,
         "{aux:?}"
     );
-    // One pair per physical effect the runs carry a signature of, best score first.
-    assert!(st.joint.windows(2).all(|w| w[0].score >= w[1].score));
-    assert!(st.joint.iter().all(|j| j.effect != "strategy"));
-    // Named only when the strategy (alone or paired) beats every physical
-    // effect's first-round score by the margin.
-    let best_physical = r
-        .effects
-        .iter()
-        .filter(|e| e.rank == Some(1))
-        .map(|e| e.cv_score)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let best = st
-        .joint
-        .first()
-        .map(|j| j.score)
-        .unwrap_or(f64::NEG_INFINITY)
-        .max(st.score);
-    assert_eq!(st.named, best > 0.03 && best > best_physical);
-    assert_eq!(
-        st.named_with.is_some(),
-        st.named && st.joint.first().is_some_and(|j| j.score > st.score)
-    );
+    crate::gap_support::assert_strategy_naming_rule(&r);
 }

@@ -256,19 +256,7 @@ fn gap_decision_channel_on_co2mpas() {
                 st.named
             );
             assert!(st.disagreement_after.unwrap() < st.disagreement_before.unwrap());
-            let best_physical = r
-                .effects
-                .iter()
-                .filter(|e| e.rank == Some(1))
-                .map(|e| e.cv_score)
-                .fold(f64::NEG_INFINITY, f64::max);
-            let best = st
-                .joint
-                .first()
-                .map(|j| j.score)
-                .unwrap_or(f64::NEG_INFINITY)
-                .max(st.score);
-            assert_eq!(st.named, best > 0.03 && best > best_physical);
+            crate::gap_support::assert_strategy_naming_rule(&r);
             assert!(!st.values.is_empty());
         }
         // The replay followed the logged speed (the follow check of the target run).

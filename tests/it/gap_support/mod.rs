@@ -129,3 +129,31 @@ pub fn assert_base_fit_physical(r: &emsc::gap::report::Report) {
         r.base_fit.after.energy_rel_error_mean_abs
     );
 }
+
+/// The `strategy` effect is named exactly when its score, or its best
+/// pair's, clears the 3 % margin and beats every physical effect's
+/// first-round score; it is named with a physical effect only when that
+/// pair scores better than the strategy alone.
+pub fn assert_strategy_naming_rule(r: &emsc::gap::report::Report) {
+    let st = r.strategy.as_ref().expect("a strategy effect");
+    let best_physical = r
+        .effects
+        .iter()
+        .filter(|e| e.rank == Some(1))
+        .map(|e| e.cv_score)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let best = st
+        .joint
+        .first()
+        .map(|j| j.score)
+        .unwrap_or(f64::NEG_INFINITY)
+        .max(st.score);
+    assert_eq!(st.named, best > 0.03 && best > best_physical);
+    assert_eq!(
+        st.named_with.is_some(),
+        st.named && st.joint.first().is_some_and(|j| j.score > st.score)
+    );
+    // One pair per physical effect, best score first.
+    assert!(st.joint.windows(2).all(|w| w[0].score >= w[1].score));
+    assert!(st.joint.iter().all(|j| j.effect != "strategy"));
+}
