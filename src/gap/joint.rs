@@ -18,7 +18,7 @@
 
 use super::columns::Channel;
 use super::effects::{Effect, Scope};
-use super::fit::{solve, stats, stats_sum, windows, RunState, BLOCK_S};
+use super::fit::{solve, stats, stats_sum, RunState, Sig, BLOCK_S};
 use super::import::Run;
 use super::replay::Sim;
 use super::select::{effective_params, window_steps};
@@ -66,21 +66,16 @@ pub(super) struct Scored {
 }
 
 /// Weighted SSE of the window means of run `rs`'s residual (windows of `l`
-/// steps; only those of block parity `parity`, or all), as the selection's
-/// held-out sums of squares weigh them.
+/// steps; only those of block parity `parity`, or all): the selection's
+/// held-out sum of squares with nothing fitted.
 fn window_sse(rs: &RunState, l: usize, parity: Option<usize>) -> f64 {
-    let mut sse = 0.0;
-    for (ci, e) in rs.e_ho.iter().enumerate() {
-        for (k0, k1) in windows(rs, ci, l) {
-            if parity.is_some_and(|p| rs.parity(k0) != p) {
-                continue;
-            }
-            let m = (k1 - k0) as f64;
-            let mean = e[k0..k1].iter().sum::<f64>() / m;
-            sse += rs.w[ci] * m / l as f64 * mean * mean;
-        }
+    let nothing: Sig = vec![Vec::new(); rs.e_ho.len()];
+    let [even, odd] = stats(rs, &nothing, 0, l);
+    match parity {
+        Some(0) => even.c_ho,
+        Some(_) => odd.c_ho,
+        None => even.c_ho + odd.c_ho,
     }
-    sse
 }
 
 fn steps(s: f64, dt: f64) -> usize {
