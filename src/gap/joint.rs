@@ -103,6 +103,26 @@ pub(super) fn evaluate(
         states_and_signatures(target, replays.fold[0], cat, w)?,
         states_and_signatures(target, replays.fold[1], cat, w)?,
     ];
+    // Per fold and run: the primary energy residual of the blocks the fold
+    // holds out, before any effect (the same for every effect paired).
+    let held_energy: Vec<Vec<f64>> = folds
+        .iter()
+        .enumerate()
+        .map(|(p, (st, _))| {
+            st.iter()
+                .map(|rs| {
+                    let e = &rs.e_ho[rs.prim];
+                    let sum: f64 = e
+                        .iter()
+                        .enumerate()
+                        .filter(|(k, _)| rs.parity(*k) != p)
+                        .map(|(_, x)| x)
+                        .sum();
+                    sum * rs.dt
+                })
+                .collect()
+        })
+        .collect();
     let mut pairs = Vec::new();
     for (j, e) in cat.iter().enumerate() {
         if !allowed.get(j).copied().unwrap_or(false) || e.base_only() {
@@ -143,14 +163,7 @@ pub(super) fn evaluate(
                     None => (window_sse(rs, l, Some(held)), 0.0),
                 };
                 sse_after += sse;
-                let e_held: f64 = rs.e_ho[rs.prim]
-                    .iter()
-                    .enumerate()
-                    .filter(|(k, _)| rs.parity(*k) == held)
-                    .map(|(_, x)| x)
-                    .sum::<f64>()
-                    * rs.dt;
-                ho_energy[r] += e_held - d_energy;
+                ho_energy[r] += held_energy[p][r] - d_energy;
             }
             fitted[p] = mean.iter().copied().collect();
         }
