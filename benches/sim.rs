@@ -4,6 +4,8 @@
 //!   one [`emsc::sim::Simulation`] (every step writes its trace row; the summary
 //!   is built each time), as a sweep over calibrations would. The 6.6 MB trace
 //!   is allocated once, so the figure is the step loop, not page faults.
+//! * `wltc3b_dt0.1_notrace`: the same without a trace, the cycle's grid
+//!   walked in order, as `emsc run` runs without `--trace`.
 //! * `wltc3b_dt0.1_alloc`: [`emsc::sim::simulate`] as `emsc run` calls it,
 //!   including the fresh trace allocation.
 //! * `wltc3b_dt0.1_ems`: the product's path: each vehicle's own compiled
@@ -45,6 +47,28 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 ctrl.reset();
                 sim.reset();
+                sim.run(&mut ctrl);
+                std::hint::black_box(sim.summary().fuel_g)
+            })
+        });
+    }
+    g.finish();
+    // As `emsc run` runs without `--trace`: the grid walked in order, no rows.
+    let cycle = emsc::cycle::bundled("wltc3b").unwrap();
+    let grid = emsc::cycle::Grid::new(&cycle, 0.1).unwrap();
+    let quiet = emsc::sim::SimOptions {
+        record_trace: false,
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("wltc3b_dt0.1_notrace");
+    g.throughput(Throughput::Elements(grid.n as u64));
+    for stem in STEMS {
+        let plant = plant(stem);
+        let mut ctrl = test_controller::TestController::for_plant(&plant);
+        g.bench_function(stem, |b| {
+            b.iter(|| {
+                ctrl.reset();
+                let mut sim = emsc::sim::Simulation::on_grid(&plant, grid.clone(), &quiet);
                 sim.run(&mut ctrl);
                 std::hint::black_box(sim.summary().fuel_g)
             })

@@ -4,7 +4,7 @@
 
 use crate::plot::{err, esc, range, row_labels, svg, Line, Res};
 use crate::sim::summary::Summary;
-use crate::sim::trace::{col, MachineColumns, Trace};
+use crate::sim::trace::{col, MachinePair, Trace};
 use plotters::prelude::*;
 use std::fmt::Write;
 
@@ -152,8 +152,8 @@ fn trace_charts(out: &mut String, trace: &Trace, dt: f64, summary: Option<&Summa
         colour: RED,
         values: c(col::ENGINE_TORQUE_NM),
     }];
-    match trace.machines {
-        MachineColumns::Both => {
+    match trace.machines.pair {
+        MachinePair::Both => {
             torques.push(Line {
                 label: "P0 machine",
                 colour: GREEN,
@@ -165,11 +165,18 @@ fn trace_charts(out: &mut String, trace: &Trace, dt: f64, summary: Option<&Summa
                 values: c(col::P2_TORQUE_NM),
             });
         }
-        MachineColumns::Single { p2 } => torques.push(Line {
+        MachinePair::Single { p2 } => torques.push(Line {
             label: if p2 { "P2 machine" } else { "P0 machine" },
             colour: BLUE,
             values: c(if p2 { col::P2_TORQUE_NM } else { col::P0_TORQUE_NM }),
         }),
+    }
+    if trace.machines.p4 {
+        torques.push(Line {
+            label: "P4 e-axle",
+            colour: GREY,
+            values: c(col::P4_TORQUE_NM),
+        });
     }
     svg(out, |o| chart(&torques, dt, "shaft torque (N·m)", o));
     if let Some(s) = summary {

@@ -155,6 +155,14 @@ fn summary(v: &VehicleSpec) -> String {
     if let Some(p2) = &v.p2 {
         s += &format!("\n  p2: {}", machine(p2));
     }
+    if let Some(p4) = &v.p4 {
+        s += &format!(
+            "\n  p4: {} (e-axle ratio {}, other axle than `{}`)",
+            machine(&p4.machine),
+            p4.ratio,
+            format!("{:?}", v.body.drive).to_lowercase()
+        );
+    }
     let t = &v.transmission;
     s += &format!(
         "\n  transmission: {}, {} gears, final drive {}",

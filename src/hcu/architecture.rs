@@ -9,15 +9,18 @@ pub enum Architecture {
     P0,
     P2,
     P0p2,
+    /// P2 on the gearbox input and a P4 e-axle on the other axle.
+    P2p4,
     Bev,
     Conventional,
 }
 
 impl Architecture {
-    pub const ALL: [Architecture; 5] = [
+    pub const ALL: [Architecture; 6] = [
         Architecture::P0,
         Architecture::P2,
         Architecture::P0p2,
+        Architecture::P2p4,
         Architecture::Bev,
         Architecture::Conventional,
     ];
@@ -28,6 +31,7 @@ impl Architecture {
             Architecture::P0 => "p0",
             Architecture::P2 => "p2",
             Architecture::P0p2 => "p0p2",
+            Architecture::P2p4 => "p2p4",
             Architecture::Bev => "bev",
             Architecture::Conventional => "conventional",
         }

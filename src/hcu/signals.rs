@@ -253,6 +253,12 @@ inputs! {
     p2_torque_max_nm: f64 = "trq_p2_max" [TORQUE] "P2 machine motoring torque limit";
     /// P2 machine generating torque limit at present speed (≤ 0), at its shaft.
     p2_torque_min_nm: f64 = "trq_p2_min" [TORQUE] "P2 machine generating torque limit (≤ 0)";
+    /// P4 e-axle machine shaft speed (tied to the wheels); 0 if there is none.
+    p4_speed_radps: f64 = "n_p4" [FREQUENCY] "P4 e-axle machine speed";
+    /// P4 machine motoring torque limit at present speed (≥ 0), at its shaft.
+    p4_torque_max_nm: f64 = "trq_p4_max" [TORQUE] "P4 e-axle motoring torque limit";
+    /// P4 machine generating torque limit at present speed (≤ 0), at its shaft.
+    p4_torque_min_nm: f64 = "trq_p4_min" [TORQUE] "P4 e-axle generating torque limit (≤ 0)";
     /// User-selected drive mode: 0 Hybrid, 1 EV, 2 E-Save, 3 Charge.
     user_mode: f64 = "user_mode" [NONE] "user mode: 0 Hybrid, 1 EV, 2 E-Save, 3 Charge";
     /// Ignition on. Off in a key-off window of the cycle (a soak), where the
@@ -269,6 +275,8 @@ outputs! {
     p0_torque_req_nm: f64 = "p0_trq" P0Torque [TORQUE] "P0 (BSG/HSG) torque request at its shaft";
     /// P2 / traction machine torque request at its shaft (+ motoring, − generating).
     p2_torque_req_nm: f64 = "p2_trq" P2Torque [TORQUE] "P2 / traction machine torque request at its shaft";
+    /// P4 e-axle machine torque request at its shaft (+ motoring, − generating).
+    p4_torque_req_nm: f64 = "p4_trq" P4Torque [TORQUE] "P4 e-axle machine torque request at its shaft";
     /// Separation clutch K0 between engine and P2/gearbox closed.
     clutch_closed_req: bool = "k0_close" ClutchClosed [] "separation clutch K0 closed";
     /// Operating mode the strategy reports (for time shares and energy by mode).

@@ -302,6 +302,19 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
             }
             None => (0.0, None),
         };
+        let (w_p4, p4) = match &plant.p4 {
+            Some(u) => {
+                let w = w_w * u.ratio;
+                (
+                    w,
+                    Some(
+                        u.motor
+                            .limits(&crate::physics::motor::MotorState { peak_budget_s: 1.0 }, w),
+                    ),
+                )
+            }
+            None => (0.0, None),
+        };
         let key_on = !run.key_off.iter().any(|&(x, y)| (x..y).contains(&(k as f64 * dt)));
         inputs.push(HcuInputs {
             time_s: k as f64 * dt,
@@ -334,6 +347,9 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
             p2_speed_radps: w_in,
             p2_torque_max_nm: p2.map(|l| l.max_nm).unwrap_or(0.0),
             p2_torque_min_nm: p2.map(|l| l.min_nm).unwrap_or(0.0),
+            p4_speed_radps: w_p4,
+            p4_torque_max_nm: p4.map(|l| l.max_nm).unwrap_or(0.0),
+            p4_torque_min_nm: p4.map(|l| l.min_nm).unwrap_or(0.0),
             user_mode: 0.0,
             key_on,
         });

@@ -102,6 +102,12 @@ impl Body {
         self.mu * self.mass_kg * G_MPS2 * cos_grade * self.driven_axle_share
     }
 
+    /// Traction limit of the other axle (a P4 e-axle's), from cos θ.
+    #[inline]
+    pub fn other_axle_traction_limit_n_cos(&self, cos_grade: f64) -> f64 {
+        self.mu * self.mass_kg * G_MPS2 * cos_grade * (1.0 - self.driven_axle_share)
+    }
+
     /// One step: `f_wheel_n` powertrain force at the driven wheels, `f_brake_n`
     /// friction brake force (≤ 0), road forces at the step start.
     #[inline]

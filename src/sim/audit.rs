@@ -23,6 +23,7 @@ pub struct Flows {
     pub engine_loss_j: f64,
     pub p0_loss_j: f64,
     pub p2_loss_j: f64,
+    pub p4_loss_j: f64,
     pub battery_loss_j: f64,
     pub coulombic_loss_j: f64,
     pub transmission_loss_j: f64,
@@ -47,6 +48,9 @@ pub struct Losses {
     pub engine_kj: f64,
     pub p0_motor_inverter_kj: f64,
     pub p2_motor_inverter_kj: f64,
+    /// The P4 e-axle's machine and inverter; absent without one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p4_motor_inverter_kj: Option<f64>,
     pub battery_i2r_kj: f64,
     pub battery_coulombic_kj: f64,
     pub transmission_kj: f64,
@@ -82,11 +86,13 @@ pub struct EnergyAudit {
 }
 
 impl EnergyAudit {
-    pub fn from_flows(f: &Flows, d_batt_chem_j: f64, d_b12_j: f64, d_kinetic_j: f64) -> EnergyAudit {
+    /// `p4`: the vehicle has a P4 e-axle (its loss is reported).
+    pub fn from_flows(f: &Flows, d_batt_chem_j: f64, d_b12_j: f64, d_kinetic_j: f64, p4: bool) -> EnergyAudit {
         let kj = 1e-3;
         let losses_j = f.engine_loss_j
             + f.p0_loss_j
             + f.p2_loss_j
+            + f.p4_loss_j
             + f.battery_loss_j
             + f.coulombic_loss_j
             + f.transmission_loss_j
@@ -114,6 +120,7 @@ impl EnergyAudit {
                 engine_kj: f.engine_loss_j * kj,
                 p0_motor_inverter_kj: f.p0_loss_j * kj,
                 p2_motor_inverter_kj: f.p2_loss_j * kj,
+                p4_motor_inverter_kj: p4.then_some(f.p4_loss_j * kj),
                 battery_i2r_kj: f.battery_loss_j * kj,
                 battery_coulombic_kj: f.coulombic_loss_j * kj,
                 transmission_kj: f.transmission_loss_j * kj,

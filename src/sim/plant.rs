@@ -46,6 +46,31 @@ pub struct P0Unit {
     pub belt_ratio: f64,
 }
 
+/// A P4 e-axle: the machine drives the axle the gearbox does not, through
+/// its own fixed reduction, so it turns with the wheels and is never cut off
+/// by a shift.
+#[derive(Clone, Debug)]
+pub struct P4Unit {
+    pub motor: Motor,
+    /// Machine speed / wheel speed.
+    pub ratio: f64,
+    /// Efficiency of the reduction, the same both ways.
+    pub gear_eff: f64,
+}
+
+impl P4Unit {
+    /// Torque at the wheels of its axle for machine torque `t_nm`: the
+    /// reduction loses the same share of power motoring and generating.
+    #[inline]
+    pub fn wheel_torque_nm(&self, t_nm: f64) -> f64 {
+        if t_nm >= 0.0 {
+            t_nm * self.ratio * self.gear_eff
+        } else {
+            t_nm * self.ratio / self.gear_eff
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Plant {
     pub name: String,
@@ -56,6 +81,7 @@ pub struct Plant {
     pub engine: Option<EngineUnit>,
     pub p0: Option<P0Unit>,
     pub p2: Option<Motor>,
+    pub p4: Option<P4Unit>,
     pub gearbox: Gearbox,
     /// Engine speed held while the launch clutch slips, rad/s.
     pub launch_radps: f64,
@@ -183,6 +209,14 @@ impl Plant {
             Some(m) => Some(motor(m, "p2", v)?),
             None => None,
         };
+        let p4 = match &spec.p4 {
+            Some(p) => Some(P4Unit {
+                motor: motor(&p.machine, "p4.machine", v)?,
+                ratio: p.ratio,
+                gear_eff: p.gear_efficiency,
+            }),
+            None => None,
+        };
         let gearbox = gearbox(spec, engine.as_ref(), p2.as_ref(), v)?;
         let launch_radps = spec
             .transmission
@@ -217,6 +251,7 @@ impl Plant {
             engine,
             p0,
             p2,
+            p4,
             gearbox,
             launch_radps,
             battery,
@@ -238,17 +273,21 @@ impl Plant {
 
     /// The machine columns its trace shows.
     pub fn trace_columns(&self) -> crate::sim::trace::MachineColumns {
-        use crate::sim::trace::MachineColumns;
-        if self.p0.is_some() && self.p2.is_some() {
-            MachineColumns::Both
+        use crate::sim::trace::{MachineColumns, MachinePair};
+        let pair = if self.p0.is_some() && self.p2.is_some() {
+            MachinePair::Both
         } else {
-            MachineColumns::Single { p2: self.p0.is_none() }
+            MachinePair::Single { p2: self.p0.is_none() }
+        };
+        MachineColumns {
+            pair,
+            p4: self.p4.is_some(),
         }
     }
 
     /// Number of electric machines.
     pub fn n_machines(&self) -> usize {
-        self.p0.is_some() as usize + self.p2.is_some() as usize
+        self.p0.is_some() as usize + self.p2.is_some() as usize + self.p4.is_some() as usize
     }
 
     /// Fuel of the engine, if any.
@@ -527,7 +566,13 @@ fn pedal_map(spec: &VehicleSpec, gearbox: &Gearbox) -> (f64, f64) {
         .map(|m| curve_peaks(&m.peak_torque))
         .unwrap_or_default();
     let eta1 = gearbox.eff_total(1);
-    let pedal_torque_nm = ((te + t0 + t2) * gearbox.ratio_total(1) * eta1).max(1.0);
-    let pedal_power_w = ((pe + p0w + p2w) * eta1).max(1.0);
-    (pedal_torque_nm, pedal_power_w)
+    let mut pedal_torque_nm = (te + t0 + t2) * gearbox.ratio_total(1) * eta1;
+    let mut pedal_power_w = (pe + p0w + p2w) * eta1;
+    if let Some(p) = &spec.p4 {
+        // The e-axle adds at the wheels, past the gearbox.
+        let (t4, p4w) = curve_peaks(&p.machine.peak_torque);
+        pedal_torque_nm += t4 * p.ratio * p.gear_efficiency;
+        pedal_power_w += p4w * p.gear_efficiency;
+    }
+    (pedal_torque_nm.max(1.0), pedal_power_w.max(1.0))
 }

@@ -117,7 +117,8 @@ impl Summary {
         let a = &self.energy_audit;
         let l = &a.losses;
         let _ = writeln!(s, "  energy audit (kJ):");
-        for (k, v) in [
+        let p4 = l.p4_motor_inverter_kj.map(|v| ("loss P4 motor+inverter", v));
+        let rows = [
             ("fuel (chemical)", a.fuel_chemical_kj),
             ("battery chemical change", a.battery_chemical_change_kj),
             ("12 V battery change", a.battery_12v_change_kj),
@@ -140,7 +141,10 @@ impl Summary {
             ("loss alternator", l.alternator_kj),
             ("aux (12 V)", l.aux_kj),
             ("starter / cranking", l.starter_kj),
-        ] {
+        ];
+        // The P4 line (a vehicle with an e-axle) after the P2's.
+        let (head, tail) = rows.split_at(13);
+        for (k, v) in head.iter().copied().chain(p4).chain(tail.iter().copied()) {
             let _ = writeln!(s, "    {k:<26} {v:>12.1}");
         }
         let _ = writeln!(s, "    {:<26} {:>12.2e}", "residual (relative)", a.residual_rel);

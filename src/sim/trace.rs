@@ -7,7 +7,8 @@
 //! motor_torque_nm` (or `p0_torque_nm, p2_torque_nm` for a vehicle with both
 //! machines), `battery_current_a, battery_voltage_v, battery_power_w,
 //! battery_energy_used_kwh, soc_pct, fuel_rate_gps, co2_rate_gps, mode`, then
-//! the others. `mode` is written as its name.
+//! the others; the four `p4_…` columns last, and only for a vehicle with a
+//! P4 e-axle. `mode` is written as its name.
 
 use crate::hcu::Mode;
 use std::io::{self, Write};
@@ -60,7 +61,13 @@ pub mod col {
     pub const ENGINE_REQ_TORQUE_NM: usize = 43;
     pub const P0_REQ_TORQUE_NM: usize = 44;
     pub const P2_REQ_TORQUE_NM: usize = 45;
-    pub const N: usize = 46;
+    pub const P4_TORQUE_NM: usize = 46;
+    pub const P4_SPEED_RPM: usize = 47;
+    pub const P4_ELEC_POWER_W: usize = 48;
+    pub const P4_REQ_TORQUE_NM: usize = 49;
+    pub const N: usize = 50;
+    /// The first P4 column: a vehicle without an e-axle shows none from here.
+    pub const FIRST_P4: usize = P4_TORQUE_NM;
 }
 
 /// Header names, in column order (`p0_torque_nm`/`p2_torque_nm` are renamed
@@ -112,6 +119,10 @@ pub const NAMES: [&str; col::N] = [
     "engine_torque_req_nm",
     "p0_torque_req_nm",
     "p2_torque_req_nm",
+    "p4_torque_nm",
+    "p4_speed_rpm",
+    "p4_elec_power_w",
+    "p4_torque_req_nm",
 ];
 
 /// Each column's unit, in [`NAMES`] order, as `docs/outputs.md` gives it
@@ -119,16 +130,31 @@ pub const NAMES: [&str; col::N] = [
 pub const UNITS: [&str; col::N] = [
     "s", "km/h", "km/h", "%", "–", "N·m", "0/1", "rpm", "N·m", "°C", "N·m", "N·m", "A", "V", "W", "kWh", "%", "g/s",
     "g/s", "name", "N·m", "N·m", "0–1", "0–1", "0/1", "0/1", "rpm", "rpm", "W", "W", "V", "Ω", "W", "°C", "%", "W",
-    "W", "m/s²", "m", "°C", "°C", "0/1", "0–1", "N·m", "N·m", "N·m",
+    "W", "m/s²", "m", "°C", "°C", "0/1", "0–1", "N·m", "N·m", "N·m", "N·m", "rpm", "W", "N·m",
 ];
 
 /// Which machine columns a vehicle shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MachineColumns {
+pub struct MachineColumns {
+    pub pair: MachinePair,
+    /// A P4 e-axle: the `p4_…` columns are written.
+    pub p4: bool,
+}
+
+/// The machines on the engine and gearbox side.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MachinePair {
     /// One (or no) machine: `motor_torque_nm` holds it.
     Single { p2: bool },
     /// P0 and P2: `p0_torque_nm`, `p2_torque_nm`.
     Both,
+}
+
+impl MachineColumns {
+    /// Whether column `c` is written (the P4 columns only with an e-axle).
+    fn shows(self, c: usize) -> bool {
+        self.p4 || c < col::FIRST_P4
+    }
 }
 
 /// One step's values, in column order.
@@ -145,7 +171,13 @@ pub struct Trace {
 impl Default for Trace {
     /// An empty trace (no steps), e.g. a buffer to hand to [`super::Simulation::with_trace`].
     fn default() -> Self {
-        Trace::new(0, MachineColumns::Single { p2: true })
+        Trace::new(
+            0,
+            MachineColumns {
+                pair: MachinePair::Single { p2: true },
+                p4: false,
+            },
+        )
     }
 }
 
@@ -203,13 +235,17 @@ impl Trace {
     /// A column by header name (including `motor_torque_nm`).
     pub fn by_name(&self, name: &str) -> Option<&[f64]> {
         if name == "motor_torque_nm" {
-            return match self.machines {
-                MachineColumns::Single { p2: true } => Some(self.column(col::P2_TORQUE_NM)),
-                MachineColumns::Single { p2: false } => Some(self.column(col::P0_TORQUE_NM)),
-                MachineColumns::Both => None,
+            return match self.machines.pair {
+                MachinePair::Single { p2: true } => Some(self.column(col::P2_TORQUE_NM)),
+                MachinePair::Single { p2: false } => Some(self.column(col::P0_TORQUE_NM)),
+                MachinePair::Both => None,
             };
         }
-        NAMES.iter().position(|n| *n == name).map(|i| self.column(i))
+        NAMES
+            .iter()
+            .position(|n| *n == name)
+            .filter(|&i| self.machines.shows(i))
+            .map(|i| self.column(i))
     }
 
     pub fn mode_at(&self, k: usize) -> Mode {
@@ -246,10 +282,10 @@ impl Trace {
 /// Header names in output order for a vehicle's machines.
 pub fn header(machines: MachineColumns) -> Vec<&'static str> {
     let mut h = Vec::with_capacity(col::N);
-    for (i, n) in NAMES.iter().enumerate() {
-        match (machines, i) {
-            (MachineColumns::Single { .. }, col::P0_TORQUE_NM) => h.push("motor_torque_nm"),
-            (MachineColumns::Single { .. }, col::P2_TORQUE_NM) => {}
+    for (i, n) in NAMES.iter().enumerate().filter(|(i, _)| machines.shows(*i)) {
+        match (machines.pair, i) {
+            (MachinePair::Single { .. }, col::P0_TORQUE_NM) => h.push("motor_torque_nm"),
+            (MachinePair::Single { .. }, col::P2_TORQUE_NM) => {}
             _ => h.push(n),
         }
     }
@@ -259,8 +295,8 @@ pub fn header(machines: MachineColumns) -> Vec<&'static str> {
 /// The unit of each column of [`header`], in the same order.
 pub fn units(machines: MachineColumns) -> Vec<&'static str> {
     let mut u = Vec::with_capacity(col::N);
-    for (i, x) in UNITS.iter().enumerate() {
-        if !(matches!(machines, MachineColumns::Single { .. }) && i == col::P2_TORQUE_NM) {
+    for (i, x) in UNITS.iter().enumerate().filter(|(i, _)| machines.shows(*i)) {
+        if !(matches!(machines.pair, MachinePair::Single { .. }) && i == col::P2_TORQUE_NM) {
             u.push(*x);
         }
     }
@@ -274,11 +310,12 @@ fn write_header<W: Write>(w: &mut W, machines: MachineColumns) -> io::Result<()>
 
 /// One CSV line; `value(c)` is column `c` of the row.
 fn write_row<W: Write>(w: &mut W, machines: MachineColumns, value: impl Fn(usize) -> f64) -> io::Result<()> {
-    let single_src = match machines {
-        MachineColumns::Single { p2 } => Some(if p2 { col::P2_TORQUE_NM } else { col::P0_TORQUE_NM }),
-        MachineColumns::Both => None,
+    let single_src = match machines.pair {
+        MachinePair::Single { p2 } => Some(if p2 { col::P2_TORQUE_NM } else { col::P0_TORQUE_NM }),
+        MachinePair::Both => None,
     };
-    for i in 0..col::N {
+    let last = if machines.p4 { col::N } else { col::FIRST_P4 };
+    for i in 0..last {
         let c = match (single_src, i) {
             (Some(src), col::P0_TORQUE_NM) => src,
             (Some(_), col::P2_TORQUE_NM) => continue,

@@ -33,6 +33,8 @@ struct MapsInput {
     #[serde(default)]
     p2: Option<MachineBasics>,
     #[serde(default)]
+    p4: Option<P0Basics>,
+    #[serde(default)]
     battery: Option<serde::de::IgnoredAny>,
 }
 
@@ -44,6 +46,7 @@ struct EngineBasics {
     max_speed_rpm: f64,
 }
 
+/// A machine section with the machine under `machine` (P0, P4).
 #[derive(Deserialize)]
 struct P0Basics {
     machine: MachineBasics,
@@ -73,7 +76,7 @@ pub enum MapsError {
     #[error("{file}: no `generate` section, so there is nothing to generate")]
     #[diagnostic(
         code(emsc::vehicle::maps),
-        help("add `generate: (engine: (...), p0: (...), p2: (...), battery: (...))` with the rated figures (docs/vehicle.md, \"Generated maps\")")
+        help("add `generate: (engine: (...), p0: (...), p2: (...), p4: (...), battery: (...))` with the rated figures (docs/vehicle.md, \"Generated maps\")")
     )]
     NoGenerate { file: String },
     #[error("{file}: `{marker}` is missing")]
@@ -143,6 +146,7 @@ pub fn check_spec(
     engine: Option<(f64, f64)>,
     p0_max_rpm: Option<f64>,
     p2_max_rpm: Option<f64>,
+    p4_max_rpm: Option<f64>,
     has_battery: bool,
 ) -> Vec<Issue> {
     let mut out = Vec::new();
@@ -198,7 +202,11 @@ pub fn check_spec(
             );
         }
     }
-    for (name, rating, max) in [("p0", &g.p0, p0_max_rpm), ("p2", &g.p2, p2_max_rpm)] {
+    for (name, rating, max) in [
+        ("p0", &g.p0, p0_max_rpm),
+        ("p2", &g.p2, p2_max_rpm),
+        ("p4", &g.p4, p4_max_rpm),
+    ] {
         if let Some(m) = rating {
             let p = format!("generate.{name}");
             if max.is_none() {
@@ -281,10 +289,15 @@ fn check(input: &MapsInput, g: &GenerateSpec) -> Vec<Issue> {
         &mut out,
     );
     let p2 = machine("p2.max_speed_rpm", input.p2.as_ref(), &mut out);
+    let p4 = machine(
+        "p4.machine.max_speed_rpm",
+        input.p4.as_ref().map(|p| &p.machine),
+        &mut out,
+    );
     if !out.is_empty() {
         return out;
     }
-    check_spec(g, engine, p0, p2, input.battery.is_some())
+    check_spec(g, engine, p0, p2, p4, input.battery.is_some())
 }
 
 fn issue(path: &str, message: String) -> Issue {
@@ -319,6 +332,7 @@ fn blocks_of(input: &MapsInput, g: &GenerateSpec) -> Blocks {
     let machines = [
         ("p0", &g.p0, input.p0.as_ref().map(|p| p.machine.max_speed_rpm)),
         ("p2", &g.p2, input.p2.as_ref().map(|m| m.max_speed_rpm)),
+        ("p4", &g.p4, input.p4.as_ref().map(|p| p.machine.max_speed_rpm)),
     ];
     for (name, rating, max) in machines {
         if let (Some(m), Some(max_rpm)) = (rating, max) {
@@ -356,7 +370,7 @@ fn unproduced_reason(block: &str, g: &GenerateSpec) -> String {
         "engine" if block == "engine_fuel_map_cold" && g.engine.is_some() => {
             "`generate.engine.cold_map` is false".into()
         }
-        "engine" | "p0" | "p2" | "battery" => format!("`generate.{component}` is absent"),
+        "engine" | "p0" | "p2" | "p4" | "battery" => format!("`generate.{component}` is absent"),
         _ => "no generator has that name (see docs/vehicle.md for the block names)".into(),
     }
 }
@@ -374,6 +388,9 @@ fn marker_place(block: &str) -> String {
         "p2_curves" => ("p2: (...)", "peak_torque … cont_gen_torque"),
         "p2_efficiency" => ("p2: (...)", "efficiency"),
         "p2_drag" => ("p2: (...)", "drag_torque"),
+        "p4_curves" => ("p4: (machine: (...))", "peak_torque … cont_gen_torque"),
+        "p4_efficiency" => ("p4: (machine: (...))", "efficiency"),
+        "p4_drag" => ("p4: (machine: (...))", "drag_torque"),
         "battery_r_discharge" => ("battery: (...)", "r_discharge"),
         "battery_r_charge" => ("battery: (...)", "r_charge"),
         _ => ("the vehicle", block),

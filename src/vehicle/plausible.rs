@@ -100,7 +100,7 @@ pub const BOUNDS: &[Bound] = &[
         values: |v| opt("p0.belt_ratio", v.p0.as_ref().map(|p| p.belt_ratio)),
     },
     Bound {
-        field: "p0.machine.max_speed_rpm, p2.max_speed_rpm",
+        field: "p0.machine.max_speed_rpm, p2.max_speed_rpm, p4.machine.max_speed_rpm",
         unit: "rpm",
         hard: (500.0, 50_000.0),
         usual: (3_000.0, 25_000.0),
@@ -110,8 +110,19 @@ pub const BOUNDS: &[Bound] = &[
                 v.p0.as_ref().map(|p| p.machine.max_speed_rpm),
             );
             out.extend(opt("p2.max_speed_rpm", v.p2.as_ref().map(|m| m.max_speed_rpm)));
+            out.extend(opt(
+                "p4.machine.max_speed_rpm",
+                v.p4.as_ref().map(|p| p.machine.max_speed_rpm),
+            ));
             out
         },
+    },
+    Bound {
+        field: "p4.ratio",
+        unit: "1",
+        hard: (1.0, 30.0),
+        usual: (5.0, 14.0),
+        values: |v| opt("p4.ratio", v.p4.as_ref().map(|p| p.ratio)),
     },
     Bound {
         field: "transmission.gear_ratios[i]",

@@ -36,6 +36,9 @@ pub struct VehicleSpec {
     /// P2 machine on the gearbox input (the traction motor of a BEV).
     #[serde(default)]
     pub p2: Option<MotorSpec>,
+    /// P4 e-axle: a machine driving the other axle through its own reduction.
+    #[serde(default)]
+    pub p4: Option<P4Spec>,
     pub transmission: TransmissionSpec,
     #[serde(default)]
     pub battery: Option<BatterySpec>,
@@ -261,6 +264,17 @@ pub struct P0Spec {
     pub machine: MotorSpec,
 }
 
+/// An e-axle on the axle the gearbox does not drive ("through the road").
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct P4Spec {
+    /// Machine speed / wheel speed: the e-axle's reduction and differential.
+    pub ratio: f64,
+    /// Efficiency of that reduction, the same both ways (0..1].
+    pub gear_efficiency: f64,
+    pub machine: MotorSpec,
+}
+
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum GearboxKindSpec {
@@ -477,6 +491,8 @@ pub struct GenerateSpec {
     pub p0: Option<MotorRatingSpec>,
     #[serde(default)]
     pub p2: Option<MotorRatingSpec>,
+    #[serde(default)]
+    pub p4: Option<MotorRatingSpec>,
     #[serde(default)]
     pub battery: Option<BatteryRatingSpec>,
 }

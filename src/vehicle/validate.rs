@@ -223,6 +223,15 @@ pub fn validate(v: &VehicleSpec) -> Vec<Issue> {
     if let Some(m) = &v.p2 {
         motor(&mut c, "p2", m);
     }
+    if let Some(p4) = &v.p4 {
+        c.positive("p4.ratio", p4.ratio);
+        if c.finite("p4.gear_efficiency", p4.gear_efficiency)
+            && !(p4.gear_efficiency > 0.0 && p4.gear_efficiency <= 1.0)
+        {
+            c.err("p4.gear_efficiency", "must be > 0 and <= 1");
+        }
+        motor(&mut c, "p4.machine", &p4.machine);
+    }
     transmission(&mut c, &v.transmission);
     if let Some(b) = &v.battery {
         battery(&mut c, b);
@@ -242,6 +251,7 @@ pub fn validate(v: &VehicleSpec) -> Vec<Issue> {
             v.engine.as_ref().map(|e| (e.idle_speed_rpm, e.max_speed_rpm)),
             v.p0.as_ref().map(|p| p.machine.max_speed_rpm),
             v.p2.as_ref().map(|m| m.max_speed_rpm),
+            v.p4.as_ref().map(|p| p.machine.max_speed_rpm),
             v.battery.is_some(),
         ));
     }
@@ -292,17 +302,25 @@ fn topology(c: &mut Checker, v: &VehicleSpec) {
             );
         }
     };
-    let (eng, p0, p2, bat) = match a {
-        P0 => (true, true, false, true),
-        P2 => (true, false, true, true),
-        P0p2 => (true, true, true, true),
-        Bev => (false, false, true, true),
-        Conventional => (true, false, false, false),
+    let (eng, p0, p2, p4, bat) = match a {
+        P0 => (true, true, false, false, true),
+        P2 => (true, false, true, false, true),
+        P0p2 => (true, true, true, false, true),
+        P2p4 => (true, false, true, true, true),
+        Bev => (false, false, true, false, true),
+        Conventional => (true, false, false, false, false),
     };
     need(c, v.engine.is_some(), "engine", eng);
     need(c, v.p0.is_some(), "p0", p0);
     need(c, v.p2.is_some(), "p2", p2);
+    need(c, v.p4.is_some(), "p4", p4);
     need(c, v.battery.is_some(), "battery", bat);
+    if v.p4.is_some() && v.body.drive == Drive::Awd {
+        c.err(
+            "body.drive",
+            "with a `p4` e-axle, `drive` names the axle the gearbox drives (`fwd` or `rwd`); the e-axle drives the other one",
+        );
+    }
     if let Some(e) = &v.engine {
         match e.start.starter {
             StarterSpec::P0 if v.p0.is_none() => c.err("engine.start.starter", "starter `p0` needs a `p0` machine"),

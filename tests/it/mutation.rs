@@ -210,6 +210,10 @@ fn random_inputs(rng: &mut Rng) -> HcuInputs {
         p2_torque_min_nm: -f(),
         user_mode: (f() / 100.0).round(),
         key_on: f() > 0.0,
+        // Last, so the inputs before them keep their random draws.
+        p4_speed_radps: f() * 2.0,
+        p4_torque_max_nm: f(),
+        p4_torque_min_nm: -f(),
     }
 }
 

@@ -8,12 +8,13 @@ use emsc::sim::trace::col;
 use emsc::sim::RoadLoadSet;
 use std::fmt::Write;
 
-const VEHICLES: [&str; 5] = [
+const VEHICLES: [&str; 6] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
     "bev_compact",
     "conv_gasoline",
+    "p2p4_phev",
 ];
 
 /// Round every float of a JSON value to 3 decimals (stable snapshots).
@@ -34,7 +35,7 @@ fn round3(v: &mut serde_json::Value) {
 }
 
 fn decimated(t: &emsc::sim::trace::Trace) -> String {
-    let cols: [(&str, usize); 11] = [
+    let mut cols: Vec<(&str, usize)> = vec![
         ("time_s", col::TIME_S),
         ("speed_kmh", col::SPEED_KMH),
         ("wheel_torque_req_nm", col::WHEEL_TORQUE_REQ_NM),
@@ -47,6 +48,9 @@ fn decimated(t: &emsc::sim::trace::Trace) -> String {
         ("co2_rate_gps", col::CO2_RATE_GPS),
         ("mode", col::MODE),
     ];
+    if t.machines.p4 {
+        cols.insert(7, ("p4_torque_nm", col::P4_TORQUE_NM));
+    }
     let n = t.column(0).len();
     let stride = n.div_ceil(199);
     let mut out = cols.iter().map(|c| c.0).collect::<Vec<_>>().join(",");
@@ -111,7 +115,7 @@ fn traces_of_every_vehicle_on_nedc_and_wltc() {
 fn consumption_is_plausible_for_each_class() {
     // (vehicle, cycle, CO2 g/km range, electric kWh/100 km range) from the default SOC.
     type Range = (f64, f64);
-    let cases: [(&str, &str, Range, Range); 10] = [
+    let cases: [(&str, &str, Range, Range); 12] = [
         ("v1_p0_mhev", "nedc", (110.0, 160.0), (-2.0, 2.0)),
         ("v1_p0_mhev", "wltc3b", (120.0, 175.0), (-2.0, 2.0)),
         ("v2_p0p2_phev", "nedc", (0.0, 60.0), (8.0, 20.0)),
@@ -122,6 +126,9 @@ fn consumption_is_plausible_for_each_class() {
         ("bev_compact", "wltc3b", (0.0, 0.0), (13.0, 21.0)),
         ("conv_gasoline", "nedc", (125.0, 180.0), (-0.1, 0.1)),
         ("conv_gasoline", "wltc3b", (130.0, 190.0), (-0.1, 0.1)),
+        // A 2.1 t SUV from 90 % SOC: all-electric on both cycles.
+        ("p2p4_phev", "nedc", (0.0, 60.0), (12.0, 24.0)),
+        ("p2p4_phev", "wltc3b", (0.0, 80.0), (14.0, 27.0)),
     ];
     for (stem, cycle, co2, el) in cases {
         let s = run(stem, cycle).summary;

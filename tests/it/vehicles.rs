@@ -4,7 +4,7 @@
 
 use emsc::vehicle::maps::regenerate;
 
-const VEHICLES: [&str; 8] = [
+const VEHICLES: [&str; 9] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
@@ -13,6 +13,7 @@ const VEHICLES: [&str; 8] = [
     "anl_camry",
     "co2mpas_hev",
     "prius_c",
+    "p2p4_phev",
 ];
 
 fn path(stem: &str) -> std::path::PathBuf {

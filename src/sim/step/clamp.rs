@@ -32,6 +32,11 @@ impl Plant {
             } else {
                 0.0
             },
+            t_p4: if self.p4.is_some() {
+                o.p4_torque_req_nm.clamp(lim.l4.min_nm, lim.l4.max_nm)
+            } else {
+                0.0
+            },
             coupled: o.clutch_closed_req && self.engine.is_some(),
             crank: eng_mode == EngMode::Cranking,
         };
@@ -44,20 +49,39 @@ impl Plant {
         if !act.t_p2.is_finite() {
             act.t_p2 = 0.0;
         }
+        if !act.t_p4.is_finite() {
+            act.t_p4 = 0.0;
+        }
         act
+    }
+
+    /// The P4 e-axle's wheels slip above their axle's share of the grip:
+    /// its request is clamped there (its wheel torque is linear in it).
+    #[inline(always)]
+    pub(super) fn clamp_p4_traction(&self, s: &Start, act: &mut Act) {
+        let Some(p) = &self.p4 else { return };
+        let f_lim = self.body.other_axle_traction_limit_n_cos(s.grade_sc.1) * self.body.wheel_radius_m;
+        let t_w = p.wheel_torque_nm(act.t_p4);
+        if t_w.abs() > f_lim {
+            act.t_p4 *= f_lim / t_w.abs();
+        }
     }
 
     /// Regen blending: the machines may take only a share of a braking request `req`.
     #[inline(always)]
     pub(super) fn blend_regen(&self, belt: f64, s: &Start, lim: &Limits, req: f64, act: &mut Act) {
-        if !(req < 0.0 && s.ratio > 0.0) {
+        // In neutral only an e-axle can recuperate.
+        if !(req < 0.0 && (s.ratio > 0.0 || self.p4.is_some())) {
             return;
         }
         let r = self.body.wheel_radius_m;
         let w_m = if self.p2.is_some() { s.w_in } else { lim.w_p0_now };
         let share = self.brakes.regen_fraction(-req / (r * self.body.m_eq_kg), s.v, w_m);
         let k0 = if act.coupled { belt * s.ratio } else { 0.0 };
-        let neg = act.t_p0.min(0.0) * k0 + act.t_p2.min(0.0) * s.ratio;
+        let mut neg = act.t_p0.min(0.0) * k0 + act.t_p2.min(0.0) * s.ratio;
+        if let Some(p) = &self.p4 {
+            neg += act.t_p4.min(0.0) * p.ratio;
+        }
         let allowed = share * req;
         if neg < allowed {
             let sc = if neg < 0.0 { allowed / neg } else { 0.0 };
@@ -66,6 +90,9 @@ impl Plant {
             }
             if act.t_p2 < 0.0 {
                 act.t_p2 *= sc;
+            }
+            if act.t_p4 < 0.0 {
+                act.t_p4 *= sc;
             }
         }
     }

@@ -85,6 +85,9 @@ impl Plant {
             p2_speed_radps: s.w_in,
             p2_torque_max_nm: lim.l2.max_nm,
             p2_torque_min_nm: lim.l2.min_nm,
+            p4_speed_radps: lim.w_p4_now,
+            p4_torque_max_nm: lim.l4.max_nm,
+            p4_torque_min_nm: lim.l4.min_nm,
             user_mode,
             key_on: s.key_on,
         }

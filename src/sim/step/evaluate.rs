@@ -41,6 +41,8 @@ pub(super) struct Act {
     pub(super) t_e: f64,
     pub(super) t_p0: f64,
     pub(super) t_p2: f64,
+    /// P4 e-axle machine torque (0 without one).
+    pub(super) t_p4: f64,
     pub(super) coupled: bool,
     pub(super) crank: bool,
 }
@@ -51,12 +53,17 @@ pub(super) struct Eval {
     pub(super) t_e: f64,
     pub(super) t_p0: f64,
     pub(super) t_p2: f64,
+    pub(super) t_p4: f64,
+    /// Powertrain torque at the wheels, both axles.
     pub(super) t_wheel: f64,
+    /// Of which through the gearbox (the axle its traction limit applies to).
+    pub(super) t_wheel_gearbox: f64,
     pub(super) t_fric: f64,
     pub(super) motion: Motion,
     pub(super) w_e: f64,
     pub(super) w_p0: f64,
     pub(super) w_p2: f64,
+    pub(super) w_p4: f64,
     pub(super) w_w_mid: f64,
     pub(super) fuel_gps: f64,
     pub(super) p_fuel: f64,
@@ -65,6 +72,9 @@ pub(super) struct Eval {
     pub(super) p_mech_p2: f64,
     pub(super) p_el_p0: f64,
     pub(super) p_el_p2: f64,
+    pub(super) p_mech_p4: f64,
+    pub(super) p_el_p4: f64,
+    /// Gearbox and final drive, and the e-axle's reduction.
     pub(super) p_trans_loss: f64,
     pub(super) p_clutch_loss: f64,
     pub(super) p_tc_loss: f64,
@@ -75,7 +85,7 @@ pub(super) struct Eval {
 
 impl Eval {
     pub(super) fn p_motors(&self) -> f64 {
-        self.p_el_p0 + self.p_el_p2
+        self.p_el_p0 + self.p_el_p2 + self.p_el_p4
     }
 }
 
@@ -143,9 +153,22 @@ impl Plant {
             }
         }
 
-        let t_w = self.gearbox.to_wheel(c.gear, t_in);
-        let t_fric = Brakes::friction_torque_nm(c.req_nm, t_w, self.brake_capacity_nm);
+        let t_gb = self.gearbox.to_wheel(c.gear, t_in);
         let r = self.body.wheel_radius_m;
+        // The e-axle adds at its wheels; at zero current its machine drags.
+        let (t_p4, t_w4) = match &self.p4 {
+            Some(p) => {
+                let t = if zero_current(a.t_p4) {
+                    -p.motor.drag_nm(c.v / r * p.ratio)
+                } else {
+                    a.t_p4
+                };
+                (t, p.wheel_torque_nm(t))
+            }
+            None => (0.0, 0.0),
+        };
+        let t_w = if self.p4.is_some() { t_gb + t_w4 } else { t_gb };
+        let t_fric = Brakes::friction_torque_nm(c.req_nm, t_w, self.brake_capacity_nm);
         let m = self.body.advance(c.v, t_w / r, t_fric / r, &c.road, c.dt);
         let v_mid = m.ds_m / c.dt;
         let w_w = v_mid / r;
@@ -213,6 +236,16 @@ impl Plant {
                 ev.p_crank_mech += t_crank_p2 * w_cr;
             }
         }
+        if let Some(p) = &self.p4 {
+            ev.w_p4 = w_w * p.ratio;
+            ev.p_mech_p4 = t_p4 * ev.w_p4;
+            ev.p_el_p4 = if zero_current(a.t_p4) {
+                0.0
+            } else {
+                p.motor.electrical_power_w(ev.w_p4, t_p4, ev.p_mech_p4)
+            };
+            ev.t_p4 = t_p4;
+        }
         if t_crank_p0 > 0.0 {
             ev.p_crank_mech += t_crank_p0 * w_p0;
         }
@@ -220,7 +253,10 @@ impl Plant {
             ev.p_crank_mech += ev.p_starter12_el;
         }
         // Driveline losses.
-        ev.p_trans_loss = t_in * w_g - t_w * w_w;
+        ev.p_trans_loss = t_in * w_g - t_gb * w_w;
+        if self.p4.is_some() {
+            ev.p_trans_loss += ev.p_mech_p4 - t_w4 * w_w;
+        }
         if c.tc_open {
             ev.p_tc_loss = t_pump.max(0.0) * w_pump - t_in * w_g;
         } else if coupled && slip {
@@ -230,6 +266,7 @@ impl Plant {
         ev.t_p0 = t_p0 + t_crank_p0;
         ev.t_p2 = t_p2 + t_crank_p2;
         ev.t_wheel = t_w;
+        ev.t_wheel_gearbox = t_gb;
         ev.t_fric = t_fric;
         ev.motion = m;
         ev.w_e = if c.eng_mode == EngMode::Cranking { w_crank } else { w_e };

@@ -29,6 +29,11 @@ fn scaled(base: &Act, s: f64, sign: f64) -> Act {
         } else {
             base.t_p2
         },
+        t_p4: if base.t_p4 * sign > 0.0 {
+            base.t_p4 * s
+        } else {
+            base.t_p4
+        },
         ..*base
     }
 }
@@ -44,13 +49,15 @@ impl Plant {
         }
     }
 
-    /// Traction limit of the driven axle: traction control scales the actuators.
+    /// Traction limit of the driven axle: traction control scales the
+    /// actuators driving it through the gearbox (a P4 e-axle's own axle is
+    /// limited when its request is clamped).
     #[inline(always)]
     pub(super) fn traction_limit(&self, pre: &Prep, ctx: &Ctx, grade_sc: (f64, f64), x: &mut Scaled) -> bool {
         let r = self.body.wheel_radius_m;
         let f_lim = self.body.traction_limit_n_cos(grade_sc.1) * r;
         // Only a torque above the limit is scaled (a NaN torque is not).
-        if x.ev.t_wheel.abs() > f_lim {
+        if x.ev.t_wheel_gearbox.abs() > f_lim {
             let base = x.act;
             let probe = |s: f64| {
                 let a = Act {
@@ -62,11 +69,11 @@ impl Plant {
                 let ev = self.evaluate(pre, ctx, &a);
                 Probe {
                     s,
-                    g: ev.t_wheel.abs() - f_lim,
+                    g: ev.t_wheel_gearbox.abs() - f_lim,
                     ev,
                 }
             };
-            let p = largest_feasible(probe(0.0), x.ev.t_wheel.abs() - f_lim, probe);
+            let p = largest_feasible(probe(0.0), x.ev.t_wheel_gearbox.abs() - f_lim, probe);
             x.act.t_e *= p.s;
             x.act.t_p0 *= p.s;
             x.act.t_p2 *= p.s;

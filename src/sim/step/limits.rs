@@ -18,6 +18,9 @@ pub(super) struct Limits {
     pub w_p0_now: f64,
     pub l0: TorqueLimits,
     pub l2: TorqueLimits,
+    /// P4 shaft speed at the start (tied to the wheels), rad/s.
+    pub w_p4_now: f64,
+    pub l4: TorqueLimits,
     /// OCV and resistances at the step start, shared by the limits, the HCU
     /// inputs and the operating point.
     pub blk: Option<BatteryLookup>,
@@ -48,6 +51,13 @@ impl Plant {
             .as_ref()
             .map(|m| m.limits_with(&st.p2, s.w_in, pre.p2_shared))
             .unwrap_or_default();
+        let (w_p4_now, l4) = match &self.p4 {
+            Some(p) => {
+                let w = s.v / self.body.wheel_radius_m * p.ratio;
+                (w, p.motor.limits_with(&st.p4, w, pre.p4_shared))
+            }
+            None => (0.0, TorqueLimits::default()),
+        };
         let blk = self.battery.as_ref().map(|b| b.lookup(&st.bat, pre.r_shared));
         let blim = match (&self.battery, &blk) {
             (Some(b), Some(lk)) => b.power_limits_at(&st.bat, lk, s.dt),
@@ -63,6 +73,8 @@ impl Plant {
             w_p0_now,
             l0,
             l2,
+            w_p4_now,
+            l4,
             blk,
             blim,
         }

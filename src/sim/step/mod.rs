@@ -84,6 +84,7 @@ impl Plant {
         let mut act = self.clamp_requests(&o, &lim, eng.mode, net.alt_mech_w);
         act.interrupt_for_shift(shift_f);
         self.blend_regen(pre.belt, &s, &lim, drv.d.wheel_torque_req_nm, &mut act);
+        self.clamp_p4_traction(&s, &mut act);
         let ctx = Ctx {
             v: s.v,
             dt: s.dt,

@@ -19,6 +19,7 @@ pub(crate) struct Prep {
     pub(super) eng_axes: EngineAxes,
     pub(super) p0_shared: bool,
     pub(super) p2_shared: bool,
+    pub(super) p4_shared: bool,
     pub(super) r_shared: bool,
     pub(super) shift_shared: bool,
 }
@@ -38,6 +39,7 @@ impl Prep {
             eng_axes: eng.map(|e| e.shared_axes()).unwrap_or_default(),
             p0_shared: p.p0.as_ref().is_some_and(|m| m.motor.curves_share_axis()),
             p2_shared: p.p2.as_ref().is_some_and(|m| m.curves_share_axis()),
+            p4_shared: p.p4.as_ref().is_some_and(|m| m.motor.curves_share_axis()),
             r_shared: p.battery.as_ref().is_some_and(|b| b.r_maps_share_axes()),
             shift_shared: p.gearbox.rule.as_ref().is_some_and(|r| r.shares_axis()),
         }

@@ -130,6 +130,10 @@ impl Plant {
         row[col::ENGINE_REQ_TORQUE_NM] = fin(o.engine_torque_req_nm);
         row[col::P0_REQ_TORQUE_NM] = fin(o.p0_torque_req_nm);
         row[col::P2_REQ_TORQUE_NM] = fin(o.p2_torque_req_nm);
+        row[col::P4_TORQUE_NM] = ev.t_p4;
+        row[col::P4_SPEED_RPM] = ev.w_p4 / RPM;
+        row[col::P4_ELEC_POWER_W] = ev.p_el_p4;
+        row[col::P4_REQ_TORQUE_NM] = fin(o.p4_torque_req_nm);
         trace.row(k, &row);
     }
 }

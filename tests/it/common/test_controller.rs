@@ -7,7 +7,9 @@
 //!   engine saturates and sustains the SOC around 50 %;
 //! * P2 / P0-P2 (PHEV): EV below a speed and wheel-power threshold, engine +
 //!   motor above (motor boosts when the engine saturates, charges when the SOC is
-//!   low), regeneration when braking; the engine stays on for a minimum time.
+//!   low), regeneration when braking; the engine stays on for a minimum time;
+//! * P2+P4: as P2, with 40 % of the wheel request on the e-axle while the
+//!   engine is off (driving and braking).
 
 use emsc::hcu::{Controller, HcuInputs, HcuOutputs, Mode};
 use emsc::sim::Plant;
@@ -27,6 +29,8 @@ pub struct TestConfig {
     /// Charge-sustaining target (displayed SOC).
     pub soc_target: f64,
     pub min_on_s: f64,
+    /// The P4 e-axle's ratio; 0 without one.
+    pub p4_ratio: f64,
 }
 
 impl TestConfig {
@@ -57,6 +61,7 @@ impl TestConfig {
             soc_low: 0.12,
             soc_target: 0.5,
             min_on_s: 5.0,
+            p4_ratio: p.p4.as_ref().map(|x| x.ratio).unwrap_or(0.0),
         }
     }
 }
@@ -166,7 +171,7 @@ impl Controller for TestController {
                     };
                 }
             }
-            Architecture::P2 | Architecture::P0p2 => {
+            Architecture::P2 | Architecture::P0p2 | Architecture::P2p4 => {
                 let c = &self.cfg;
                 let p_req = i.wheel_power_req_w;
                 let want_on = p_req > c.p_on_w || i.v_mps > c.v_on_mps || i.soc < c.soc_low || i.kickdown;
@@ -214,6 +219,13 @@ impl Controller for TestController {
                     };
                 }
             }
+        }
+        let r4 = self.cfg.p4_ratio;
+        if r4 > 0.0 && !o.engine_on_req && ratio > 0.0 {
+            // A share of the wheel request on the e-axle, the rest through the P2.
+            let t4 = (0.4 * req / r4).clamp(i.p4_torque_min_nm, i.p4_torque_max_nm);
+            o.p4_torque_req_nm = t4;
+            o.p2_torque_req_nm -= t4 * r4 / ratio;
         }
     }
 }
