@@ -11,16 +11,20 @@ pub enum Architecture {
     P0p2,
     /// P2 on the gearbox input and a P4 e-axle on the other axle.
     P2p4,
+    /// Series: engine and generator (`p0` on the crank) with no mechanical
+    /// path to the wheels; a traction machine (`p2`) behind a single-speed reduction.
+    Series,
     Bev,
     Conventional,
 }
 
 impl Architecture {
-    pub const ALL: [Architecture; 6] = [
+    pub const ALL: [Architecture; 7] = [
         Architecture::P0,
         Architecture::P2,
         Architecture::P0p2,
         Architecture::P2p4,
+        Architecture::Series,
         Architecture::Bev,
         Architecture::Conventional,
     ];
@@ -32,6 +36,7 @@ impl Architecture {
             Architecture::P2 => "p2",
             Architecture::P0p2 => "p0p2",
             Architecture::P2p4 => "p2p4",
+            Architecture::Series => "series",
             Architecture::Bev => "bev",
             Architecture::Conventional => "conventional",
         }

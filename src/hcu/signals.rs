@@ -279,6 +279,10 @@ outputs! {
     p4_torque_req_nm: f64 = "p4_trq" P4Torque [TORQUE] "P4 e-axle machine torque request at its shaft";
     /// Separation clutch K0 between engine and P2/gearbox closed.
     clutch_closed_req: bool = "k0_close" ClutchClosed [] "separation clutch K0 closed";
+    /// Speed of a decoupled engine (clutch open, or no mechanical path to the
+    /// wheels): the crank-side machine holds it there and takes the engine's
+    /// torque (a genset). 0 or below idle: the idle governor.
+    engine_speed_req_radps: f64 = "eng_spd" EngineSpeed [FREQUENCY] "decoupled engine speed request (genset; 0 = idle)";
     /// Operating mode the strategy reports (for time shares and energy by mode).
     mode: Mode = "mode" Mode [] "operating mode (#ev, #charge, …)";
 }

@@ -96,6 +96,8 @@ pub struct Engine {
     pub cold_temp_c: f64,
     pub hot_temp_c: f64,
     pub start: Start,
+    /// Rate at which a decoupled engine follows a speed request, rad/s².
+    pub free_speed_rate_radps2: f64,
 }
 
 /// Which of the engine's tables share breakpoints, so that one axis lookup
@@ -222,6 +224,7 @@ mod tests {
                 crank_speed_radps: 250.0 * rpm,
                 starter_eff: 0.5,
             },
+            free_speed_rate_radps2: 200.0,
         }
     }
 

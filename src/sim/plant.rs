@@ -82,6 +82,9 @@ pub struct Plant {
     pub p0: Option<P0Unit>,
     pub p2: Option<Motor>,
     pub p4: Option<P4Unit>,
+    /// The engine can drive the wheels (false for a series powertrain: its
+    /// clutch requests are ignored).
+    pub engine_drives_wheels: bool,
     pub gearbox: Gearbox,
     /// Engine speed held while the launch clutch slips, rad/s.
     pub launch_radps: f64,
@@ -252,6 +255,7 @@ impl Plant {
             p0,
             p2,
             p4,
+            engine_drives_wheels: spec.architecture != Architecture::Series,
             gearbox,
             launch_radps,
             battery,
@@ -370,6 +374,7 @@ fn engine_unit(e: &EngineSpec, ambient_c: f64, v: &str) -> Result<EngineUnit, Pl
                 crank_speed_radps: e.start.crank_speed_rpm * RPM,
                 starter_eff: e.start.starter_efficiency,
             },
+            free_speed_rate_radps2: e.free_speed_rate_rpm_per_s * RPM,
         },
         thermal: EngineThermal {
             c_block_j_per_k: t.block_heat_capacity_j_per_k,

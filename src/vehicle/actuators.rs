@@ -10,7 +10,15 @@ impl VehicleSpec {
     pub fn actuators(&self) -> Vec<Actuator> {
         let mut a = vec![Actuator::Mode];
         if self.engine.is_some() {
-            a.extend([Actuator::EngineOn, Actuator::EngineTorque, Actuator::ClutchClosed]);
+            a.extend([Actuator::EngineOn, Actuator::EngineTorque]);
+            // A series powertrain has no clutch to the wheels.
+            if self.architecture != super::spec::Architecture::Series {
+                a.push(Actuator::ClutchClosed);
+            }
+            // A crank-side machine can hold a decoupled engine's speed.
+            if self.p0.is_some() {
+                a.push(Actuator::EngineSpeed);
+            }
         }
         if self.p0.is_some() {
             a.push(Actuator::P0Torque);

@@ -96,7 +96,8 @@ pub const BOUNDS: &[Bound] = &[
         field: "p0.belt_ratio",
         unit: "1",
         hard: (0.2, 10.0),
-        usual: (1.5, 4.0),
+        // 1:1 for a generator on the crankshaft (a series genset).
+        usual: (0.9, 4.0),
         values: |v| opt("p0.belt_ratio", v.p0.as_ref().map(|p| p.belt_ratio)),
     },
     Bound {

@@ -216,6 +216,14 @@ pub struct EngineSpec {
     /// Initial temperature of block, coolant and oil; ambient when absent (cold start).
     #[serde(default)]
     pub initial_temp_c: Option<f64>,
+    /// How fast a decoupled engine follows a speed request (a genset held by
+    /// its crank-side machine), rpm per second.
+    #[serde(default = "free_speed_rate")]
+    pub free_speed_rate_rpm_per_s: f64,
+}
+
+fn free_speed_rate() -> f64 {
+    2000.0
 }
 
 fn cold_c() -> f64 {

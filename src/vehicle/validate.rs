@@ -307,6 +307,7 @@ fn topology(c: &mut Checker, v: &VehicleSpec) {
         P2 => (true, false, true, false, true),
         P0p2 => (true, true, true, false, true),
         P2p4 => (true, false, true, true, true),
+        Series => (true, true, true, false, true),
         Bev => (false, false, true, false, true),
         Conventional => (true, false, false, false, false),
     };
@@ -328,10 +329,16 @@ fn topology(c: &mut Checker, v: &VehicleSpec) {
             _ => {}
         }
     }
-    if a == Bev && v.transmission.kind != GearboxKindSpec::SingleSpeed && v.transmission.gear_ratios.len() != 1 {
+    if matches!(a, Bev | Series)
+        && v.transmission.kind != GearboxKindSpec::SingleSpeed
+        && v.transmission.gear_ratios.len() != 1
+    {
         c.err(
             "transmission.kind",
-            "a battery-electric vehicle here has a single-speed reduction",
+            format!(
+                "a {} vehicle here drives through a single-speed reduction",
+                if a == Bev { "battery-electric" } else { "series" }
+            ),
         );
     }
 }
@@ -340,6 +347,7 @@ fn engine(c: &mut Checker, e: &EngineSpec, v: &VehicleSpec) {
     let p = "engine";
     c.positive("engine.displacement_l", e.displacement_l);
     c.positive("engine.idle_speed_rpm", e.idle_speed_rpm);
+    c.positive("engine.free_speed_rate_rpm_per_s", e.free_speed_rate_rpm_per_s);
     c.positive("engine.max_speed_rpm", e.max_speed_rpm);
     if e.max_speed_rpm <= e.idle_speed_rpm {
         c.err(

@@ -7,6 +7,7 @@ mod gap_support;
 
 mod alloc;
 mod behaviour_p2p4;
+mod behaviour_series;
 mod behaviour_v1;
 mod behaviour_v2;
 mod behaviour_v3;

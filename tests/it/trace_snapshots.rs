@@ -8,13 +8,14 @@ use emsc::sim::trace::col;
 use emsc::sim::RoadLoadSet;
 use std::fmt::Write;
 
-const VEHICLES: [&str; 6] = [
+const VEHICLES: [&str; 7] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
     "bev_compact",
     "conv_gasoline",
     "p2p4_phev",
+    "series_rex",
 ];
 
 /// Round every float of a JSON value to 3 decimals (stable snapshots).
@@ -115,7 +116,7 @@ fn traces_of_every_vehicle_on_nedc_and_wltc() {
 fn consumption_is_plausible_for_each_class() {
     // (vehicle, cycle, CO2 g/km range, electric kWh/100 km range) from the default SOC.
     type Range = (f64, f64);
-    let cases: [(&str, &str, Range, Range); 12] = [
+    let cases: [(&str, &str, Range, Range); 14] = [
         ("v1_p0_mhev", "nedc", (110.0, 160.0), (-2.0, 2.0)),
         ("v1_p0_mhev", "wltc3b", (120.0, 175.0), (-2.0, 2.0)),
         ("v2_p0p2_phev", "nedc", (0.0, 60.0), (8.0, 20.0)),
@@ -129,6 +130,9 @@ fn consumption_is_plausible_for_each_class() {
         // A 2.1 t SUV from 90 % SOC: all-electric on both cycles.
         ("p2p4_phev", "nedc", (0.0, 60.0), (12.0, 24.0)),
         ("p2p4_phev", "wltc3b", (0.0, 80.0), (14.0, 27.0)),
+        // A city car from 90 % SOC: a BEV until its range extender starts.
+        ("series_rex", "nedc", (0.0, 0.0), (10.0, 18.0)),
+        ("series_rex", "wltc3b", (0.0, 0.0), (11.0, 20.0)),
     ];
     for (stem, cycle, co2, el) in cases {
         let s = run(stem, cycle).summary;

@@ -4,7 +4,7 @@
 
 use emsc::vehicle::maps::regenerate;
 
-const VEHICLES: [&str; 9] = [
+const VEHICLES: [&str; 10] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
@@ -14,6 +14,7 @@ const VEHICLES: [&str; 9] = [
     "co2mpas_hev",
     "prius_c",
     "p2p4_phev",
+    "series_rex",
 ];
 
 fn path(stem: &str) -> std::path::PathBuf {

@@ -4,7 +4,9 @@
 
 use super::evaluate::{Act, EngMode};
 use super::limits::Limits;
+use super::prep::Prep;
 use super::start::Start;
+use super::state::State;
 use crate::hcu::HcuOutputs;
 use crate::sim::plant::Plant;
 
@@ -39,6 +41,7 @@ impl Plant {
             },
             coupled: o.clutch_closed_req && self.engine.is_some(),
             crank: eng_mode == EngMode::Cranking,
+            genset_w: 0.0,
         };
         if !act.t_e.is_finite() {
             act.t_e = 0.0;
@@ -65,6 +68,41 @@ impl Plant {
         if t_w.abs() > f_lim {
             act.t_p4 *= f_lim / t_w.abs();
         }
+    }
+
+    /// A running engine decoupled from the wheels, with a P0 machine on its
+    /// crank and a speed request above idle, is a genset: it moves towards the
+    /// requested speed at its free speed rate, gives the requested torque
+    /// within its limits there, and the P0 holds the speed by taking that
+    /// torque (within its own limits, which then cap the engine's).
+    #[inline(always)]
+    pub(super) fn genset(&self, pre: &Prep, st: &State, o: &HcuOutputs, s: &Start, alt_mech_w: f64, act: &mut Act) {
+        let (Some(eu), Some(p0)) = (&self.engine, &self.p0) else {
+            return;
+        };
+        let req = o.engine_speed_req_radps;
+        // A NaN request is no request.
+        let requested = req > pre.idle;
+        if act.coupled || act.crank || !st.eng_on || !requested || pre.belt <= 0.0 {
+            return;
+        }
+        let e = &eu.engine;
+        let target = req.min(e.max_radps);
+        let prev = st.eng_w.max(pre.idle);
+        let dw = e.free_speed_rate_radps2 * s.dt;
+        let w = prev + (target - prev).clamp(-dw, dw);
+        let t_alt = alt_mech_w / w;
+        let (t_max, t_drag) = e.torque_limits_nm(w, pre.eng_axes);
+        let t_req = if o.engine_torque_req_nm.is_finite() {
+            o.engine_torque_req_nm
+        } else {
+            0.0
+        };
+        let t_e = t_req.clamp(t_drag, (t_max - t_alt).max(t_drag));
+        let l0 = p0.motor.limits_with(&st.p0, w * pre.belt, pre.p0_shared);
+        act.t_p0 = (-(t_e + t_alt) / pre.belt).clamp(l0.min_nm, l0.max_nm);
+        act.t_e = -act.t_p0 * pre.belt - t_alt;
+        act.genset_w = w;
     }
 
     /// Regen blending: the machines may take only a share of a braking request `req`.

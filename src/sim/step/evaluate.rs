@@ -45,6 +45,9 @@ pub(super) struct Act {
     pub(super) t_p4: f64,
     pub(super) coupled: bool,
     pub(super) crank: bool,
+    /// Speed of a decoupled engine held by the P0 machine (a genset), rad/s;
+    /// 0: the idle governor.
+    pub(super) genset_w: f64,
 }
 
 /// Everything a step produces before the battery and the 12 V net settle.
@@ -187,7 +190,11 @@ impl Plant {
         } else if dragged {
             w_g
         } else if c.eng_mode == EngMode::On {
-            idle
+            if a.genset_w > 0.0 {
+                a.genset_w
+            } else {
+                idle
+            }
         } else {
             0.0
         };
@@ -301,6 +308,8 @@ impl Plant {
         // P0 drag only when the crankshaft turns.
         let w_e0 = if coupled || dragged {
             c.w_g.max(if coupled { launch } else { 0.0 })
+        } else if a.genset_w > 0.0 {
+            a.genset_w
         } else {
             idle
         };
@@ -312,6 +321,11 @@ impl Plant {
             }
         }
         let gov = |t_p0: f64| -> (f64, f64) {
+            if a.genset_w > 0.0 {
+                // A genset: the P0 holds the speed, the engine gives what it
+                // takes (the clamps set both within their limits).
+                return (-t_p0 * belt - c.alt_mech_w / a.genset_w, t_p0);
+            }
             // Idle governor: the engine supplies what the P0 takes, within its limits.
             match eng {
                 Some(_) => {

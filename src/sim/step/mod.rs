@@ -76,6 +76,7 @@ impl Plant {
         ctrl.step(io.inputs, io.outputs);
         let mut o = *io.outputs;
         o.engine_on_req &= s.key_on;
+        o.clutch_closed_req &= self.engine_drives_wheels;
         // 5. Engine on/off and cranking; the 12 V net.
         let eng = self.engine_on_off(st, &o, &s, pre.idle);
         let net = self.net12(st, eng, &lim.blim, s.dt);
@@ -85,6 +86,7 @@ impl Plant {
         act.interrupt_for_shift(shift_f);
         self.blend_regen(pre.belt, &s, &lim, drv.d.wheel_torque_req_nm, &mut act);
         self.clamp_p4_traction(&s, &mut act);
+        self.genset(pre, st, &o, &s, net.alt_mech_w, &mut act);
         let ctx = Ctx {
             v: s.v,
             dt: s.dt,

@@ -11,13 +11,14 @@ use emsc::vehicle::spec::VehicleSpec;
 use test_controller::TestController;
 
 pub const REFERENCE: [&str; 3] = ["v1_p0_mhev", "v2_p0p2_phev", "v3_p2_phev"];
-pub const ALL: [&str; 6] = [
+pub const ALL: [&str; 7] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
     "bev_compact",
     "conv_gasoline",
     "p2p4_phev",
+    "series_rex",
 ];
 
 pub fn spec(stem: &str) -> VehicleSpec {

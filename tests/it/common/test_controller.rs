@@ -8,6 +8,8 @@
 //! * P2 / P0-P2 (PHEV): EV below a speed and wheel-power threshold, engine +
 //!   motor above (motor boosts when the engine saturates, charges when the SOC is
 //!   low), regeneration when braking; the engine stays on for a minimum time;
+//! * series: the traction machine drives; the genset runs at 3500 rpm and
+//!   70 % of the engine's full load while the SOC is below 30 % (to 35 %);
 //! * P2+P4: as P2, with 40 % of the wheel request on the e-axle while the
 //!   engine is off (driving and braking).
 
@@ -125,6 +127,26 @@ impl Controller for TestController {
                     Mode::Brake
                 } else {
                     Mode::EngineOnly
+                };
+            }
+            Architecture::Series => {
+                o.p2_torque_req_nm = t_in;
+                if i.soc < 0.30 {
+                    self.hybrid = true;
+                } else if i.soc > 0.35 {
+                    self.hybrid = false;
+                }
+                o.engine_on_req = self.hybrid;
+                o.engine_speed_req_radps = 3500.0 * std::f64::consts::PI / 30.0;
+                o.engine_torque_req_nm = 0.7 * i.engine_torque_max_nm;
+                o.mode = if standstill {
+                    Mode::Standstill
+                } else if req < 0.0 {
+                    Mode::Regen
+                } else if self.hybrid {
+                    Mode::Charge
+                } else {
+                    Mode::Ev
                 };
             }
             Architecture::Bev => {
