@@ -65,10 +65,14 @@ fn margin(plant: &Plant, tr: &Trace, lhv_j_per_g: f64) -> Option<Margin> {
         return None;
     }
     let (mut gen_el, mut gen_mech, mut mot_el, mut mot_mech) = (0.0, 0.0, 0.0, 0.0);
-    for (tq, sp, el) in [
+    let mut machines = vec![
         (col::P0_TORQUE_NM, col::P0_SPEED_RPM, col::P0_ELEC_POWER_W),
         (col::P2_TORQUE_NM, col::P2_SPEED_RPM, col::P2_ELEC_POWER_W),
-    ] {
+    ];
+    if tr.machines.p4 {
+        machines.push((col::P4_TORQUE_NM, col::P4_SPEED_RPM, col::P4_ELEC_POWER_W));
+    }
+    for (tq, sp, el) in machines {
         for k in 0..tr.n {
             let mech = tr.column(tq)[k] * tr.column(sp)[k] * rpm;
             let el = tr.column(el)[k];

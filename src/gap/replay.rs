@@ -271,7 +271,14 @@ pub fn replay(
         .map(|k| tr.column(col::WHEEL_TORQUE_NM)[k] * tr.column(col::SPEED_KMH)[k] / 3.6 / r_w)
         .collect();
     let motor_el_w: Vec<f64> = (0..n)
-        .map(|k| tr.column(col::P0_ELEC_POWER_W)[k] + tr.column(col::P2_ELEC_POWER_W)[k])
+        .map(|k| {
+            let p = tr.column(col::P0_ELEC_POWER_W)[k] + tr.column(col::P2_ELEC_POWER_W)[k];
+            if plant.p4.is_some() {
+                p + tr.column(col::P4_ELEC_POWER_W)[k]
+            } else {
+                p
+            }
+        })
         .collect();
     let eng_on = c(col::ENGINE_ON);
     let start: Vec<f64> = (0..n)

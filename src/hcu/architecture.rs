@@ -14,17 +14,21 @@ pub enum Architecture {
     /// Series: engine and generator (`p0` on the crank) with no mechanical
     /// path to the wheels; a traction machine (`p2`) behind a single-speed reduction.
     Series,
+    /// Power split: engine, MG1 (`p0`) and the output joined by a planetary
+    /// gear set; MG2 (`p2`) on the output; a fixed reduction to the wheels.
+    PowerSplit,
     Bev,
     Conventional,
 }
 
 impl Architecture {
-    pub const ALL: [Architecture; 7] = [
+    pub const ALL: [Architecture; 8] = [
         Architecture::P0,
         Architecture::P2,
         Architecture::P0p2,
         Architecture::P2p4,
         Architecture::Series,
+        Architecture::PowerSplit,
         Architecture::Bev,
         Architecture::Conventional,
     ];
@@ -37,6 +41,7 @@ impl Architecture {
             Architecture::P0p2 => "p0p2",
             Architecture::P2p4 => "p2p4",
             Architecture::Series => "series",
+            Architecture::PowerSplit => "power_split",
             Architecture::Bev => "bev",
             Architecture::Conventional => "conventional",
         }

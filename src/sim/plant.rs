@@ -71,6 +71,32 @@ impl P4Unit {
     }
 }
 
+/// A power split's planetary gear set: engine on the carrier, MG1 (the `p0`
+/// machine) on the sun, the ring on the output shaft (the reduction's input,
+/// where the `p2` machine, MG2, sits). Willis: Zs·ω_s + Zr·ω_r = (Zs + Zr)·ω_c.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Planetary {
+    pub sun_teeth: f64,
+    pub ring_teeth: f64,
+}
+
+impl Planetary {
+    /// Carrier torque / sun torque, (Zs + Zr)/Zs.
+    pub fn carrier_per_sun(&self) -> f64 {
+        (self.sun_teeth + self.ring_teeth) / self.sun_teeth
+    }
+
+    /// Share of the carrier torque that reaches the ring, Zr/(Zs + Zr).
+    pub fn ring_share(&self) -> f64 {
+        self.ring_teeth / (self.sun_teeth + self.ring_teeth)
+    }
+
+    /// Zr/Zs: how much the ring's speed takes off the sun's.
+    pub fn ring_per_sun(&self) -> f64 {
+        self.ring_teeth / self.sun_teeth
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Plant {
     pub name: String,
@@ -82,9 +108,11 @@ pub struct Plant {
     pub p0: Option<P0Unit>,
     pub p2: Option<Motor>,
     pub p4: Option<P4Unit>,
-    /// The engine can drive the wheels (false for a series powertrain: its
-    /// clutch requests are ignored).
-    pub engine_drives_wheels: bool,
+    /// The engine has a clutch to the wheels (not in a series or power-split
+    /// powertrain: their clutch requests are ignored).
+    pub has_engine_clutch: bool,
+    /// A power split's planetary gear set.
+    pub planetary: Option<Planetary>,
     pub gearbox: Gearbox,
     /// Engine speed held while the launch clutch slips, rad/s.
     pub launch_radps: f64,
@@ -255,7 +283,11 @@ impl Plant {
             p0,
             p2,
             p4,
-            engine_drives_wheels: spec.architecture != Architecture::Series,
+            has_engine_clutch: !matches!(spec.architecture, Architecture::Series | Architecture::PowerSplit),
+            planetary: spec.planetary.as_ref().map(|g| Planetary {
+                sun_teeth: g.sun_teeth,
+                ring_teeth: g.ring_teeth,
+            }),
             gearbox,
             launch_radps,
             battery,

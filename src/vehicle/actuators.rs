@@ -11,8 +11,11 @@ impl VehicleSpec {
         let mut a = vec![Actuator::Mode];
         if self.engine.is_some() {
             a.extend([Actuator::EngineOn, Actuator::EngineTorque]);
-            // A series powertrain has no clutch to the wheels.
-            if self.architecture != super::spec::Architecture::Series {
+            // Series and power-split powertrains have no engine clutch.
+            if !matches!(
+                self.architecture,
+                super::spec::Architecture::Series | super::spec::Architecture::PowerSplit
+            ) {
                 a.push(Actuator::ClutchClosed);
             }
             // A crank-side machine can hold a decoupled engine's speed.

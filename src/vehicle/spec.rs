@@ -39,6 +39,10 @@ pub struct VehicleSpec {
     /// P4 e-axle: a machine driving the other axle through its own reduction.
     #[serde(default)]
     pub p4: Option<P4Spec>,
+    /// Power split: the planetary gear set joining engine (carrier), `p0`
+    /// (MG1, sun) and the output (ring, the reduction's input, where `p2` sits).
+    #[serde(default)]
+    pub planetary: Option<PlanetarySpec>,
     pub transmission: TransmissionSpec,
     #[serde(default)]
     pub battery: Option<BatterySpec>,
@@ -270,6 +274,15 @@ pub struct P0Spec {
     /// Machine speed / crankshaft speed.
     pub belt_ratio: f64,
     pub machine: MotorSpec,
+}
+
+/// A simple planetary gear set: engine on the carrier, MG1 on the sun, the
+/// ring on the output shaft.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PlanetarySpec {
+    pub sun_teeth: f64,
+    pub ring_teeth: f64,
 }
 
 /// An e-axle on the axle the gearbox does not drive ("through the road").

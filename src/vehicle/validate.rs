@@ -307,7 +307,7 @@ fn topology(c: &mut Checker, v: &VehicleSpec) {
         P2 => (true, false, true, false, true),
         P0p2 => (true, true, true, false, true),
         P2p4 => (true, false, true, true, true),
-        Series => (true, true, true, false, true),
+        Series | PowerSplit => (true, true, true, false, true),
         Bev => (false, false, true, false, true),
         Conventional => (true, false, false, false, false),
     };
@@ -315,6 +315,27 @@ fn topology(c: &mut Checker, v: &VehicleSpec) {
     need(c, v.p0.is_some(), "p0", p0);
     need(c, v.p2.is_some(), "p2", p2);
     need(c, v.p4.is_some(), "p4", p4);
+    need(c, v.planetary.is_some(), "planetary", a == PowerSplit);
+    if let Some(g) = &v.planetary {
+        for (f, z) in [
+            ("planetary.sun_teeth", g.sun_teeth),
+            ("planetary.ring_teeth", g.ring_teeth),
+        ] {
+            if c.finite(f, z) && !((8.0..=300.0).contains(&z) && z.fract() == 0.0) {
+                c.err(f, format!("{z} is not a tooth count (a whole number, 8..300)"));
+            }
+        }
+        if g.ring_teeth <= g.sun_teeth {
+            c.err("planetary.ring_teeth", "a ring has more teeth than its sun");
+        }
+    }
+    if a == PowerSplit {
+        if let Some(p0) = &v.p0 {
+            if p0.belt_ratio != 1.0 {
+                c.err("p0.belt_ratio", "MG1 sits on the sun of a power split: write 1.0");
+            }
+        }
+    }
     need(c, v.battery.is_some(), "battery", bat);
     if v.p4.is_some() && v.body.drive == Drive::Awd {
         c.err(
@@ -329,7 +350,7 @@ fn topology(c: &mut Checker, v: &VehicleSpec) {
             _ => {}
         }
     }
-    if matches!(a, Bev | Series)
+    if matches!(a, Bev | Series | PowerSplit)
         && v.transmission.kind != GearboxKindSpec::SingleSpeed
         && v.transmission.gear_ratios.len() != 1
     {
@@ -337,7 +358,11 @@ fn topology(c: &mut Checker, v: &VehicleSpec) {
             "transmission.kind",
             format!(
                 "a {} vehicle here drives through a single-speed reduction",
-                if a == Bev { "battery-electric" } else { "series" }
+                match a {
+                    Bev => "battery-electric",
+                    Series => "series",
+                    _ => "power-split",
+                }
             ),
         );
     }

@@ -7,6 +7,7 @@ mod gap_support;
 
 mod alloc;
 mod behaviour_p2p4;
+mod behaviour_power_split;
 mod behaviour_series;
 mod behaviour_v1;
 mod behaviour_v2;

@@ -14,6 +14,7 @@ fn bundled_strategies_have_no_errors_or_warnings() {
         "conv_gasoline",
         "p2p4_phev",
         "series_rex",
+        "prius_c_split",
     ] {
         let (v, src) = vehicle_and_strategy(stem);
         let res = emsc::check(&emsc::CompileInput::new(&src, Some(v.context()), 0.1));

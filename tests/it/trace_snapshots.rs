@@ -8,7 +8,7 @@ use emsc::sim::trace::col;
 use emsc::sim::RoadLoadSet;
 use std::fmt::Write;
 
-const VEHICLES: [&str; 7] = [
+const VEHICLES: [&str; 8] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
@@ -16,6 +16,7 @@ const VEHICLES: [&str; 7] = [
     "conv_gasoline",
     "p2p4_phev",
     "series_rex",
+    "prius_c_split",
 ];
 
 /// Round every float of a JSON value to 3 decimals (stable snapshots).
@@ -116,7 +117,7 @@ fn traces_of_every_vehicle_on_nedc_and_wltc() {
 fn consumption_is_plausible_for_each_class() {
     // (vehicle, cycle, CO2 g/km range, electric kWh/100 km range) from the default SOC.
     type Range = (f64, f64);
-    let cases: [(&str, &str, Range, Range); 14] = [
+    let cases: [(&str, &str, Range, Range); 16] = [
         ("v1_p0_mhev", "nedc", (110.0, 160.0), (-2.0, 2.0)),
         ("v1_p0_mhev", "wltc3b", (120.0, 175.0), (-2.0, 2.0)),
         ("v2_p0p2_phev", "nedc", (0.0, 60.0), (8.0, 20.0)),
@@ -133,6 +134,9 @@ fn consumption_is_plausible_for_each_class() {
         // A city car from 90 % SOC: a BEV until its range extender starts.
         ("series_rex", "nedc", (0.0, 0.0), (10.0, 18.0)),
         ("series_rex", "wltc3b", (0.0, 0.0), (11.0, 20.0)),
+        // A full hybrid from its default SOC, started at 16 °C.
+        ("prius_c_split", "nedc", (80.0, 130.0), (-3.0, 3.0)),
+        ("prius_c_split", "wltc3b", (90.0, 140.0), (-3.0, 3.0)),
     ];
     for (stem, cycle, co2, el) in cases {
         let s = run(stem, cycle).summary;

@@ -4,7 +4,7 @@
 
 use emsc::vehicle::maps::regenerate;
 
-const VEHICLES: [&str; 10] = [
+const VEHICLES: [&str; 11] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
@@ -15,6 +15,7 @@ const VEHICLES: [&str; 10] = [
     "prius_c",
     "p2p4_phev",
     "series_rex",
+    "prius_c_split",
 ];
 
 fn path(stem: &str) -> std::path::PathBuf {
@@ -319,4 +320,63 @@ fn figures_quoted_in_vehicle_comments_are_what_emsc_prints() {
         }
     }
     assert!(checked >= 1);
+}
+
+fn bundled_src(stem: &str) -> String {
+    std::fs::read_to_string(path(stem)).unwrap()
+}
+
+/// The new topologies' own checks point at the field: a gear set that is no
+/// gear set, a power split without one, a MG1 off the sun, an e-axle on an
+/// AWD car, an e-axle reduction that loses more than it has.
+#[test]
+fn topology_errors_point_at_the_field() {
+    let split = bundled_src("prius_c_split");
+    rejects(
+        &split.replace("ring_teeth: 78.0", "ring_teeth: 20.0"),
+        "planetary.ring_teeth",
+        "more teeth than its sun",
+    );
+    rejects(
+        &split.replace("sun_teeth: 30.0", "sun_teeth: 30.5"),
+        "planetary.sun_teeth",
+        "not a tooth count",
+    );
+    rejects(
+        &split.replace("    planetary: (sun_teeth: 30.0, ring_teeth: 78.0),\n", ""),
+        "architecture",
+        "needs `planetary`",
+    );
+    rejects(
+        &split.replace("        belt_ratio: 1.0,", "        belt_ratio: 2.0,"),
+        "p0.belt_ratio",
+        "MG1 sits on the sun",
+    );
+    let p2p4 = bundled_src("p2p4_phev");
+    rejects(
+        &p2p4.replace("drive: fwd,", "drive: awd,"),
+        "body.drive",
+        "the other one",
+    );
+    rejects(
+        &p2p4.replace(
+            "gear_efficiency: 0.96,\n        machine:",
+            "gear_efficiency: 1.2,\n        machine:",
+        ),
+        "p4.gear_efficiency",
+        "must be > 0 and <= 1",
+    );
+    rejects(
+        &bundled_src("v3_p2_phev").replace(
+            "    p0: None,",
+            "    p0: None,\n    planetary: (sun_teeth: 30.0, ring_teeth: 78.0),",
+        ),
+        "planetary",
+        "has no `planetary`",
+    );
+    rejects(
+        &bundled_src("series_rex").replace("kind: single_speed,\n        gear_ratios: [9.665],\n        gear_efficiency: [0.98],", "kind: dct,\n        gear_ratios: [9.665, 5.0],\n        gear_efficiency: [0.98, 0.98],\n        shift_rule: (pedal: [0.0, 1.0], upshift_rpm: [2000.0, 4000.0], downshift_rpm: [1000.0, 2000.0], min_time_in_gear_s: 1.0),"),
+        "transmission.kind",
+        "series vehicle here drives through a single-speed reduction",
+    );
 }

@@ -87,7 +87,12 @@ impl Plant {
             return;
         }
         let e = &eu.engine;
-        let target = req.min(e.max_radps);
+        let mut target = req.min(e.max_radps);
+        if pre.split {
+            // MG1 must stay within its speed limit: ω_s = k·ω_e − (Zr/Zs)·ω_r.
+            let w_s_max = 0.97 * p0.motor.max_speed_radps;
+            target = target.min((w_s_max + pre.ring_k * s.w_in) / pre.belt);
+        }
         let prev = st.eng_w.max(pre.idle);
         let dw = e.free_speed_rate_radps2 * s.dt;
         let w = prev + (target - prev).clamp(-dw, dw);
@@ -99,7 +104,7 @@ impl Plant {
             0.0
         };
         let t_e = t_req.clamp(t_drag, (t_max - t_alt).max(t_drag));
-        let l0 = p0.motor.limits_with(&st.p0, w * pre.belt, pre.p0_shared);
+        let l0 = p0.motor.limits_with(&st.p0, pre.p0_speed(w, s.w_in), pre.p0_shared);
         act.t_p0 = (-(t_e + t_alt) / pre.belt).clamp(l0.min_nm, l0.max_nm);
         act.t_e = -act.t_p0 * pre.belt - t_alt;
         act.genset_w = w;

@@ -131,7 +131,7 @@ impl Plant {
             t_e,
             mut t_p0,
             t_p2,
-            t_in,
+            mut t_in,
             w_pump,
             slip,
             t_k,
@@ -142,12 +142,18 @@ impl Plant {
         // Cranking: the starter's torque (on top of any traction request for the P2).
         let mut t_crank_p0 = 0.0;
         let mut t_crank_p2 = 0.0;
+        // A power split's ring holds the share of the crank torque the sun does not.
+        let mut t_crank_ring = 0.0;
         if let Some(s) = crank {
             let t = s.crank_torque_nm * c.crank_frac;
             match s.starter {
                 StarterKind::P0 => {
                     t_crank_p0 = if belt > 0.0 { t / belt } else { 0.0 };
                     t_p0 = 0.0;
+                    if k.split {
+                        t_crank_ring = t * k.ring_share;
+                        t_in -= t_crank_ring;
+                    }
                 }
                 StarterKind::P2 => t_crank_p2 = t,
                 StarterKind::Starter12V => {
@@ -200,9 +206,9 @@ impl Plant {
         };
         let w_crank = crank.map(|s| s.crank_speed_radps).unwrap_or(0.0);
         let w_p0 = if c.eng_mode == EngMode::Cranking {
-            w_crank * belt
+            k.p0_speed(w_crank, w_g)
         } else {
-            w_e * belt
+            k.p0_speed(w_e, w_g)
         };
 
         // Engine.
@@ -255,6 +261,9 @@ impl Plant {
         }
         if t_crank_p0 > 0.0 {
             ev.p_crank_mech += t_crank_p0 * w_p0;
+            if t_crank_ring > 0.0 {
+                ev.p_crank_mech += t_crank_ring * w_g;
+            }
         }
         if ev.p_starter12_el > 0.0 {
             ev.p_crank_mech += ev.p_starter12_el;
@@ -317,7 +326,7 @@ impl Plant {
             t_p0 = 0.0;
         } else if zero_current(t_p0) {
             if let Some(p) = &self.p0 {
-                t_p0 = -p.motor.drag_nm(w_e0 * belt);
+                t_p0 = -p.motor.drag_nm(k.p0_speed(w_e0, w_in0));
             }
         }
         let gov = |t_p0: f64| -> (f64, f64) {
@@ -396,6 +405,10 @@ impl Plant {
                 (t_e, t_p0) = gov(t_p0);
             }
             t_in = t_p2;
+            if k.split && c.eng_mode == EngMode::On {
+                // The planetary hands the ring its share of the engine torque.
+                t_in += t_e * k.ring_share;
+            }
         }
         if c.ratio <= 0.0 {
             t_in = 0.0;

@@ -40,7 +40,7 @@ impl Plant {
             .as_ref()
             .map(|e| e.engine.torque_limits_nm(w_e_est, pre.eng_axes))
             .unwrap_or((0.0, 0.0));
-        let w_p0_now = st.eng_w * pre.belt;
+        let w_p0_now = pre.p0_speed(st.eng_w, s.w_in);
         let l0 = self
             .p0
             .as_ref()

@@ -76,7 +76,7 @@ impl Plant {
         ctrl.step(io.inputs, io.outputs);
         let mut o = *io.outputs;
         o.engine_on_req &= s.key_on;
-        o.clutch_closed_req &= self.engine_drives_wheels;
+        o.clutch_closed_req &= self.has_engine_clutch;
         // 5. Engine on/off and cranking; the 12 V net.
         let eng = self.engine_on_off(st, &o, &s, pre.idle);
         let net = self.net12(st, eng, &lim.blim, s.dt);

@@ -10,6 +10,9 @@
 //!   low), regeneration when braking; the engine stays on for a minimum time;
 //! * series: the traction machine drives; the genset runs at 3500 rpm and
 //!   70 % of the engine's full load while the SOC is below 30 % (to 35 %);
+//! * power split: engine on above 8 kW at the wheels or below 45 % SOC (off
+//!   below 4 kW and above 50 %), giving that power plus a charge power below
+//!   55 % SOC, at a speed rising with it; MG2 gives the rest at the ring;
 //! * P2+P4: as P2, with 40 % of the wheel request on the e-axle while the
 //!   engine is off (driving and braking).
 
@@ -33,6 +36,8 @@ pub struct TestConfig {
     pub min_on_s: f64,
     /// The P4 e-axle's ratio; 0 without one.
     pub p4_ratio: f64,
+    /// Share of the engine torque a power split's planetary hands the ring.
+    pub ring_share: f64,
 }
 
 impl TestConfig {
@@ -64,6 +69,7 @@ impl TestConfig {
             soc_target: 0.5,
             min_on_s: 5.0,
             p4_ratio: p.p4.as_ref().map(|x| x.ratio).unwrap_or(0.0),
+            ring_share: p.planetary.map(|g| g.ring_share()).unwrap_or(0.0),
         }
     }
 }
@@ -127,6 +133,36 @@ impl Controller for TestController {
                     Mode::Brake
                 } else {
                     Mode::EngineOnly
+                };
+            }
+            Architecture::PowerSplit => {
+                let p = i.wheel_power_req_w;
+                if (p > 8e3 || i.soc < 0.45) && !standstill {
+                    self.hybrid = true;
+                } else if p < 4e3 && i.soc > 0.5 {
+                    self.hybrid = false;
+                }
+                let rpm = std::f64::consts::PI / 30.0;
+                // Engine power: the request, plus charging below 55 % SOC.
+                let p_e = p.max(0.0) + 3e3 + 100e3 * (0.55 - i.soc).max(0.0);
+                let w = (1200.0 + 0.08 * p_e).min(4800.0) * rpm;
+                let t_e = if self.hybrid && i.engine_on {
+                    (p_e / w).min(110.0)
+                } else {
+                    0.0
+                };
+                o.engine_on_req = self.hybrid;
+                o.engine_speed_req_radps = w;
+                o.engine_torque_req_nm = t_e;
+                o.p2_torque_req_nm = t_in - t_e * self.cfg.ring_share;
+                o.mode = if standstill {
+                    Mode::Standstill
+                } else if req < 0.0 {
+                    Mode::Regen
+                } else if self.hybrid {
+                    Mode::Charge
+                } else {
+                    Mode::Ev
                 };
             }
             Architecture::Series => {

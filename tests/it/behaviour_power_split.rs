@@ -1,0 +1,203 @@
+//! The power-split Prius c (`vehicles/prius_c_split.ron`) with its strategy
+//! (`strategies/prius_c_split.ems`): the planetary's speed constraint holds
+//! every step, the energy balance closes, MG1 holds the engine on its line,
+//! the car drives electrically at low power once warm; and on the bundled
+//! road log (normal operation) its engine-on share and battery power range
+//! against the car's.
+
+use crate::common::vehicles::{mutant, passes_and_rejects, run_vm, RunOpts};
+use emsc::diag::SourceFile;
+use emsc::sim::trace::col;
+use emsc::sim::RoadLoadSet;
+
+const STEM: &str = "prius_c_split";
+const ZS: f64 = 30.0;
+const ZR: f64 = 78.0;
+
+/// Largest |Zs·ω_s + Zr·ω_r − (Zs + Zr)·ω_c| over the run, relative to the
+/// largest term of the step.
+fn willis_error(t: &emsc::sim::trace::Trace) -> f64 {
+    let (s, r, c) = (
+        t.column(col::P0_SPEED_RPM),
+        t.column(col::P2_SPEED_RPM),
+        t.column(col::ENGINE_SPEED_RPM),
+    );
+    (0..s.len())
+        .map(|k| {
+            let (a, b, d) = (ZS * s[k], ZR * r[k], (ZS + ZR) * c[k]);
+            (a + b - d).abs() / a.abs().max(b.abs()).max(d.abs()).max(1.0)
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn willis_holds_every_step_and_the_energy_balance_closes() {
+    for (cycle, rl) in [("nedc", RoadLoadSet::Nedc), ("wltc3b", RoadLoadSet::Wltp)] {
+        let r = run_vm(
+            STEM,
+            None,
+            &emsc::cycle::bundled(cycle).unwrap(),
+            &RunOpts {
+                road_load: rl,
+                ..Default::default()
+            },
+        );
+        let s = &r.summary;
+        let w = willis_error(&r.trace);
+        println!(
+            "{cycle}: CO2 {:.1} g/km, SOC {:.1} → {:.1} %, {} starts, Willis error {w:.1e}, audit {:.1e}",
+            s.co2_g_per_km, s.soc_start_pct, s.soc_end_pct, s.engine_starts, s.energy_audit.residual_rel
+        );
+        assert!(w < 1e-9, "{cycle}: Willis error {w:e}");
+        assert!(
+            s.energy_audit.residual_rel < 0.005,
+            "{cycle}: audit {:e}",
+            s.energy_audit.residual_rel
+        );
+        assert!(
+            (s.soc_end_pct - s.soc_start_pct).abs() < 5.0,
+            "{cycle}: not charge sustaining"
+        );
+        // MG1 takes the sun's share of the engine torque, Zs/(Zs + Zr), when
+        // the engine runs fired (not cranking) at a speed request.
+        let t = &r.trace;
+        let (on, crank, te, t1) = (
+            t.column(col::ENGINE_ON),
+            t.column(col::ENGINE_CRANKING),
+            t.column(col::ENGINE_TORQUE_NM),
+            t.column(col::P0_TORQUE_NM),
+        );
+        let mut n = 0;
+        for k in 0..on.len() {
+            if on[k] > 0.5 && crank[k] < 0.5 && te[k] > 1.0 {
+                n += 1;
+                let want = -te[k] * ZS / (ZS + ZR);
+                assert!(
+                    (t1[k] - want).abs() < 1e-9 * want.abs().max(1.0),
+                    "step {k}: MG1 {} for {want}",
+                    t1[k]
+                );
+            }
+        }
+        assert!(n > 1000, "{cycle}: the engine hardly ran ({n} steps)");
+    }
+}
+
+/// Warm, at low power, the car drives on MG2 alone; a strategy that ignores
+/// the power threshold runs the engine instead.
+#[test]
+fn warm_and_at_low_power_the_engine_is_off() {
+    let check = |s: Option<&SourceFile>| -> Result<String, String> {
+        let r = run_vm(STEM, s, &emsc::cycle::bundled("wltc3b").unwrap(), &RunOpts::default());
+        let t = &r.trace;
+        let (on, v, p, cool) = (
+            t.column(col::ENGINE_ON),
+            t.column(col::SPEED_KMH),
+            t.column(col::WHEEL_TORQUE_REQ_NM),
+            t.column(col::COOLANT_TEMP_C),
+        );
+        // Warm, moving, a light positive request (wheel torque < 300 N·m, below 40 km/h).
+        let light: Vec<usize> = (0..on.len())
+            .filter(|&k| cool[k] > 60.0 && v[k] > 5.0 && v[k] < 40.0 && p[k] > 0.0 && p[k] < 300.0)
+            .collect();
+        let share = light.iter().filter(|&&k| on[k] > 0.5).count() as f64 / light.len().max(1) as f64;
+        let seen = format!(
+            "{} warm light-load steps, engine on in {:.1} %",
+            light.len(),
+            100.0 * share
+        );
+        if light.len() < 300 || share > 0.5 {
+            return Err(format!("not electric at low power: {seen}"));
+        }
+        Ok(seen)
+    };
+    passes_and_rejects(
+        check,
+        &[(
+            "no power threshold",
+            mutant(
+                STEM,
+                "param p_on       : kW   = 10 kW;",
+                "param p_on       : kW   = 0 kW;",
+            ),
+        )],
+    );
+}
+
+/// The bundled road log (segments 2 and 3, warm, normal operation): the
+/// power split follows the logged speed; its engine-on share and battery
+/// power p5/p95 against the car's. The strategy's thresholds are round
+/// numbers, not identified from this log, so the tolerances are wide: the
+/// engine-on share within 20 points, each battery power percentile within
+/// 8 kW (the pack's range is about −17 … +14 kW).
+#[test]
+fn on_the_road_log_engine_on_share_and_battery_power_are_the_cars() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let map_text = std::fs::read_to_string(root.join("measured/prius_c.ron")).unwrap();
+    let map = emsc::measured::columns::parse("prius_c.ron", &map_text).unwrap();
+    let spec_text = std::fs::read_to_string(root.join("vehicles/prius_c_split.ron")).unwrap();
+    let spec = emsc::vehicle::parse(STEM, &spec_text).unwrap();
+    let (_, src) = crate::common::vehicles::vehicle_and_strategy(STEM);
+    let (mut on_sim, mut on_log, mut p_sim, mut p_log) = (0.0, 0.0, Vec::new(), Vec::new());
+    let mut n_total = 0.0;
+    for seg in ["segment2", "segment3"] {
+        let run = emsc::measured::import::import(&root.join(format!("measured/prius_c/{seg}.csv.gz")), &map, 1.0)
+            .unwrap_or_else(|e| panic!("{seg}: {e}"));
+        let make = || -> Box<dyn emsc::hcu::Controller> {
+            let setup = emsc::setup::load(
+                emsc::setup::Vehicle::parse(emsc::diag::SourceFile::new(
+                    "vehicles/prius_c_split.ron",
+                    spec_text.clone(),
+                ))
+                .unwrap(),
+                src.clone(),
+                &emsc::setup::SetupOptions {
+                    dt_s: 1.0,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            Box::new(setup.controller())
+        };
+        let sim = emsc::gap::replay::replay(&spec, &run, &make, &Default::default()).unwrap();
+        let n = run.n as f64;
+        let w_log = run.get(emsc::measured::columns::Channel::EngineSpeed).unwrap();
+        let log_on = w_log.iter().filter(|w| **w > 50.0).count() as f64;
+        let sim_on: f64 = sim.engine_on.iter().sum();
+        let pb_log = run.get(emsc::measured::columns::Channel::BatteryPower).unwrap();
+        let pb_sim = &sim.ch[&emsc::measured::columns::Channel::BatteryPower];
+        println!(
+            "{seg}: {} s, engine on {:.0} % (log {:.0} %)",
+            run.n,
+            100.0 * sim_on / n,
+            100.0 * log_on / n
+        );
+        on_sim += sim_on;
+        on_log += log_on;
+        n_total += n;
+        p_sim.extend_from_slice(pb_sim);
+        p_log.extend(pb_log.iter().copied().filter(|x| x.is_finite()));
+    }
+    let pct = |v: &mut Vec<f64>, q: f64| {
+        v.sort_by(f64::total_cmp);
+        v[((v.len() - 1) as f64 * q).round() as usize]
+    };
+    let (s5, s95) = (pct(&mut p_sim, 0.05), pct(&mut p_sim, 0.95));
+    let (l5, l95) = (pct(&mut p_log, 0.05), pct(&mut p_log, 0.95));
+    let (share_sim, share_log) = (100.0 * on_sim / n_total, 100.0 * on_log / n_total);
+    println!(
+        "segments 2+3: engine on {share_sim:.1} % (log {share_log:.1} %); battery power p5 {:.1} kW (log {:.1}), p95 {:.1} kW (log {:.1})",
+        s5 / 1e3,
+        l5 / 1e3,
+        s95 / 1e3,
+        l95 / 1e3
+    );
+    assert!(
+        (share_sim - share_log).abs() <= 20.0,
+        "engine-on share {share_sim:.1} % against {share_log:.1} %"
+    );
+    assert!(
+        (s5 - l5).abs() <= 8e3 && (s95 - l95).abs() <= 8e3,
+        "battery power percentiles off"
+    );
+}
