@@ -1,6 +1,8 @@
 //! No NaN or infinity in any trace, over randomised vehicles within physical
-//! ranges (mass, road load, battery size, motor size, gearing, ...). A failure
-//! names the step and the signal.
+//! ranges (mass, road load, battery size, motor size, gearing, ...) and over
+//! randomised compositions of every bundled topology (the e-axle's ratio and
+//! efficiency, the planetary's tooth counts, the genset's speed rate). A
+//! failure names the step and the signal.
 
 use crate::common;
 use emsc::sim::{simulate, Plant, PlantOptions, SimOptions};
@@ -13,10 +15,10 @@ fn scale_curve(c: &mut emsc::vehicle::spec::TorqueCurve, k: f64) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
     #[test]
     fn traces_stay_finite(
-        which in 0usize..5,
+        which in 0usize..common::ALL.len(),
         mass in 0.6f64..1.8,
         f0 in 0.3f64..3.0,
         f2 in 0.3f64..3.0,
@@ -26,6 +28,11 @@ proptest! {
         soc in 0.0f64..1.0,
         grade in -0.08f64..0.08,
         aux in 0.0f64..3000.0,
+        p4_ratio in 0.5f64..1.6,
+        p4_eff in 0.85f64..1.0,
+        sun in 20u32..45,
+        ring in 55u32..100,
+        rate in 0.2f64..5.0,
     ) {
         let stem = common::ALL[which];
         let mut s = common::spec(stem);
@@ -45,6 +52,17 @@ proptest! {
         }
         s.transmission.final_drive_ratio *= final_drive;
         s.electrical.aux_load_w = aux;
+        if let Some(p4) = &mut s.p4 {
+            p4.ratio *= p4_ratio;
+            p4.gear_efficiency = p4_eff;
+        }
+        if let Some(g) = &mut s.planetary {
+            g.sun_teeth = f64::from(sun);
+            g.ring_teeth = f64::from(ring);
+        }
+        if let Some(e) = &mut s.engine {
+            e.free_speed_rate_rpm_per_s *= rate;
+        }
         let p = Plant::from_spec(&s, &PlantOptions { soc0: Some(soc), ..Default::default() }).unwrap();
         let mut c = emsc::cycle::bundled("wltc3b").unwrap();
         for g in &mut c.grade_rad { *g = grade; }
