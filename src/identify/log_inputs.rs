@@ -291,7 +291,11 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
             .map(|m| m.limits(&crate::physics::motor::MotorState { peak_budget_s: 1.0 }, w_in));
         let (w_p0, p0) = match &plant.p0 {
             Some(u) => {
-                let w = n_eng[k] * u.belt_ratio;
+                // A power split's MG1 turns with the sun (Willis' equation).
+                let w = match &plant.planetary {
+                    Some(g) => n_eng[k] * g.carrier_per_sun() - w_in * g.ring_per_sun(),
+                    None => n_eng[k] * u.belt_ratio,
+                };
                 (
                     w,
                     Some(
