@@ -98,6 +98,19 @@ impl TestController {
 
 const ETA_GUESS: f64 = 0.95;
 
+/// The mode the series and power-split rules report (a running engine counts as charging).
+fn genset_mode(standstill: bool, req: f64, engine_runs: bool) -> Mode {
+    if standstill {
+        Mode::Standstill
+    } else if req < 0.0 {
+        Mode::Regen
+    } else if engine_runs {
+        Mode::Charge
+    } else {
+        Mode::Ev
+    }
+}
+
 impl Controller for TestController {
     fn reset(&mut self) {
         self.hybrid = false;
@@ -155,15 +168,7 @@ impl Controller for TestController {
                 o.engine_speed_req_radps = w;
                 o.engine_torque_req_nm = t_e;
                 o.p2_torque_req_nm = t_in - t_e * self.cfg.ring_share;
-                o.mode = if standstill {
-                    Mode::Standstill
-                } else if req < 0.0 {
-                    Mode::Regen
-                } else if self.hybrid {
-                    Mode::Charge
-                } else {
-                    Mode::Ev
-                };
+                o.mode = genset_mode(standstill, req, self.hybrid);
             }
             Architecture::Series => {
                 o.p2_torque_req_nm = t_in;
@@ -175,15 +180,7 @@ impl Controller for TestController {
                 o.engine_on_req = self.hybrid;
                 o.engine_speed_req_radps = 3500.0 * std::f64::consts::PI / 30.0;
                 o.engine_torque_req_nm = 0.7 * i.engine_torque_max_nm;
-                o.mode = if standstill {
-                    Mode::Standstill
-                } else if req < 0.0 {
-                    Mode::Regen
-                } else if self.hybrid {
-                    Mode::Charge
-                } else {
-                    Mode::Ev
-                };
+                o.mode = genset_mode(standstill, req, self.hybrid);
             }
             Architecture::Bev => {
                 o.p2_torque_req_nm = t_in;
