@@ -126,7 +126,7 @@ fn warm_and_at_low_power_the_engine_is_off() {
 
 /// The bundled road log (segments 2 and 3, warm, normal operation): the
 /// power split follows the logged speed; its engine-on share and battery
-/// power p5/p95 against the car's. The strategy's thresholds are round
+/// power p5/p95 and fuel-free distance against the car's. The strategy's thresholds are round
 /// numbers, not identified from this log, so the tolerances are wide: the
 /// engine-on share within 20 points, each battery power percentile within
 /// 8 kW (the pack's range is about −17 … +14 kW).
@@ -139,6 +139,8 @@ fn on_the_road_log_engine_on_share_and_battery_power_are_the_cars() {
     let spec = emsc::vehicle::parse(STEM, &spec_text).unwrap();
     let (_, src) = crate::common::vehicles::vehicle_and_strategy(STEM);
     let (mut on_sim, mut on_log, mut p_sim, mut p_log) = (0.0, 0.0, Vec::new(), Vec::new());
+    // Distance driven with the engine off, m.
+    let (mut ev_sim_m, mut ev_log_m, mut dist_m) = (0.0, 0.0, 0.0);
     let mut n_total = 0.0;
     for seg in ["segment2", "segment3"] {
         let run = emsc::measured::import::import(&root.join(format!("measured/prius_c/{seg}.csv.gz")), &map, 1.0)
@@ -164,6 +166,16 @@ fn on_the_road_log_engine_on_share_and_battery_power_are_the_cars() {
         let w_log = run.get(emsc::measured::columns::Channel::EngineSpeed).unwrap();
         let log_on = w_log.iter().filter(|w| **w > 50.0).count() as f64;
         let sim_on: f64 = sim.engine_on.iter().sum();
+        let v_log = run.get(emsc::measured::columns::Channel::Speed).unwrap();
+        for k in 0..run.n {
+            dist_m += v_log[k] * run.dt_s;
+            if w_log[k] <= 50.0 {
+                ev_log_m += v_log[k] * run.dt_s;
+            }
+            if sim.engine_on[k] < 0.5 {
+                ev_sim_m += sim.v[k] * run.dt_s;
+            }
+        }
         let pb_log = run.get(emsc::measured::columns::Channel::BatteryPower).unwrap();
         let pb_sim = &sim.ch[&emsc::measured::columns::Channel::BatteryPower];
         println!(
@@ -186,11 +198,14 @@ fn on_the_road_log_engine_on_share_and_battery_power_are_the_cars() {
     let (l5, l95) = (pct(&mut p_log, 0.05), pct(&mut p_log, 0.95));
     let (share_sim, share_log) = (100.0 * on_sim / n_total, 100.0 * on_log / n_total);
     println!(
-        "segments 2+3: engine on {share_sim:.1} % (log {share_log:.1} %); battery power p5 {:.1} kW (log {:.1}), p95 {:.1} kW (log {:.1})",
+        "segments 2+3: engine on {share_sim:.1} % (log {share_log:.1} %); battery power p5 {:.1} kW (log {:.1}), p95 {:.1} kW (log {:.1}); fuel-free distance {:.2} km (log {:.2}) of {:.2} km",
         s5 / 1e3,
         l5 / 1e3,
         s95 / 1e3,
-        l95 / 1e3
+        l95 / 1e3,
+        ev_sim_m / 1e3,
+        ev_log_m / 1e3,
+        dist_m / 1e3
     );
     assert!(
         (share_sim - share_log).abs() <= 20.0,
