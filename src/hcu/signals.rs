@@ -239,10 +239,10 @@ inputs! {
     engine_torque_max_nm: f64 = "trq_eng_max" [TORQUE] "engine full-load torque at present speed";
     /// Coolant temperature.
     coolant_temp_c: f64 = "t_cool" [TEMPERATURE] "engine coolant temperature";
-    /// Gearbox input shaft speed (where a P2 machine sits).
-    input_shaft_speed_radps: f64 = "n_in" [FREQUENCY] "gearbox input shaft speed";
-    /// P0 machine shaft speed (belt side); 0 if there is none.
-    p0_speed_radps: f64 = "n_p0" [FREQUENCY] "P0 machine speed";
+    /// Gearbox input shaft speed (where a P2 machine sits; a power split's ring).
+    input_shaft_speed_radps: f64 = "n_in" [FREQUENCY] "gearbox input shaft speed (a power split's ring)";
+    /// P0 machine shaft speed (belt side; a power split's MG1, on the sun); 0 if there is none.
+    p0_speed_radps: f64 = "n_p0" [FREQUENCY] "P0 machine speed (a power split's MG1: the sun)";
     /// P0 machine motoring torque limit at present speed (≥ 0), at its shaft.
     p0_torque_max_nm: f64 = "trq_p0_max" [TORQUE] "P0 machine motoring torque limit";
     /// P0 machine generating torque limit at present speed (≤ 0), at its shaft.
@@ -272,7 +272,8 @@ outputs! {
     /// Engine brake torque request at the crankshaft (clamped to full load / drag).
     engine_torque_req_nm: f64 = "eng_trq" EngineTorque [TORQUE] "engine torque request";
     /// P0 machine torque request at its shaft (+ motoring, − generating).
-    p0_torque_req_nm: f64 = "p0_trq" P0Torque [TORQUE] "P0 (BSG/HSG) torque request at its shaft";
+    /// A genset's or a power split's MG1 holds the engine speed instead.
+    p0_torque_req_nm: f64 = "p0_trq" P0Torque [TORQUE] "P0 (BSG/HSG) torque request at its shaft (not used while it holds a genset's speed)";
     /// P2 / traction machine torque request at its shaft (+ motoring, − generating).
     p2_torque_req_nm: f64 = "p2_trq" P2Torque [TORQUE] "P2 / traction machine torque request at its shaft";
     /// P4 e-axle machine torque request at its shaft (+ motoring, − generating).
