@@ -17,12 +17,15 @@ use emsc::hcu::Controller;
 #[path = "../tests/it/common/test_controller.rs"]
 mod test_controller;
 
-const STEMS: [&str; 5] = [
+const STEMS: [&str; 8] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
     "bev_compact",
     "conv_gasoline",
+    "p2p4_phev",
+    "series_rex",
+    "prius_c_split",
 ];
 
 fn plant(stem: &str) -> emsc::sim::Plant {
