@@ -293,7 +293,7 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
             Some(u) => {
                 // A power split's MG1 turns with the sun (Willis' equation).
                 let w = match &plant.planetary {
-                    Some(g) => n_eng[k] * g.carrier_per_sun() - w_in * g.ring_per_sun(),
+                    Some(g) => g.sun_speed(n_eng[k], w_in),
                     None => n_eng[k] * u.belt_ratio,
                 };
                 (

@@ -95,6 +95,12 @@ impl Planetary {
     pub fn ring_per_sun(&self) -> f64 {
         self.ring_teeth / self.sun_teeth
     }
+
+    /// Sun speed for carrier speed `w_c` and ring speed `w_r` (Willis); the
+    /// step loop has the same formula over precomputed ratios (`Prep::p0_speed`).
+    pub fn sun_speed(&self, w_c: f64, w_r: f64) -> f64 {
+        w_c * self.carrier_per_sun() - w_r * self.ring_per_sun()
+    }
 }
 
 #[derive(Clone, Debug)]

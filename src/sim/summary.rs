@@ -117,8 +117,7 @@ impl Summary {
         let a = &self.energy_audit;
         let l = &a.losses;
         let _ = writeln!(s, "  energy audit (kJ):");
-        let p4 = l.p4_motor_inverter_kj.map(|v| ("loss P4 motor+inverter", v));
-        let rows = [
+        let mut rows = vec![
             ("fuel (chemical)", a.fuel_chemical_kj),
             ("battery chemical change", a.battery_chemical_change_kj),
             ("12 V battery change", a.battery_12v_change_kj),
@@ -143,8 +142,14 @@ impl Summary {
             ("starter / cranking", l.starter_kj),
         ];
         // The P4 line (a vehicle with an e-axle) after the P2's.
-        let (head, tail) = rows.split_at(13);
-        for (k, v) in head.iter().copied().chain(p4).chain(tail.iter().copied()) {
+        if let Some(v) = l.p4_motor_inverter_kj {
+            let after_p2 = rows
+                .iter()
+                .position(|r| r.0 == "loss P2 motor+inverter")
+                .map_or(rows.len(), |i| i + 1);
+            rows.insert(after_p2, ("loss P4 motor+inverter", v));
+        }
+        for (k, v) in rows {
             let _ = writeln!(s, "    {k:<26} {v:>12.1}");
         }
         let _ = writeln!(s, "    {:<26} {:>12.2e}", "residual (relative)", a.residual_rel);

@@ -314,8 +314,7 @@ fn write_row<W: Write>(w: &mut W, machines: MachineColumns, value: impl Fn(usize
         MachinePair::Single { p2 } => Some(if p2 { col::P2_TORQUE_NM } else { col::P0_TORQUE_NM }),
         MachinePair::Both => None,
     };
-    let last = if machines.p4 { col::N } else { col::FIRST_P4 };
-    for i in 0..last {
+    for i in (0..col::N).filter(|&i| machines.shows(i)) {
         let c = match (single_src, i) {
             (Some(src), col::P0_TORQUE_NM) => src,
             (Some(_), col::P2_TORQUE_NM) => continue,

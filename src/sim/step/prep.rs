@@ -62,7 +62,8 @@ impl Prep {
 
 impl Prep {
     /// P0 (MG1) shaft speed for engine speed `w_e` and ring (output shaft)
-    /// speed `w_ring`: the belt's, or the sun's by Willis' equation.
+    /// speed `w_ring`: the belt's, or the sun's by Willis' equation
+    /// (`Planetary::sun_speed`, here over the ratios precomputed once).
     #[inline(always)]
     pub(super) fn p0_speed(&self, w_e: f64, w_ring: f64) -> f64 {
         if self.split {
