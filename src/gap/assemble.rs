@@ -259,6 +259,14 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
     }
 }
 
+/// [`Effect::more_values`] with owned names.
+fn more(e: &dyn Effect, p: &[f64], run: &Run, sim: &Sim) -> Vec<(String, f64)> {
+    e.more_values(p, run, sim)
+        .into_iter()
+        .map(|(n, v)| (n.to_string(), v))
+        .collect()
+}
+
 /// One report per catalogue effect that was chosen or tried last.
 fn effect_reports(inp: &Input<'_>, cat: &[Box<dyn Effect>], f: &Findings) -> Vec<EffectReport> {
     let (sel, sig_t, sig_h, sims_t, sims_h) = (&f.sel, &f.sig_t, &f.sig_h, &f.sims_t, &f.sims_h);
@@ -276,6 +284,7 @@ fn effect_reports(inp: &Input<'_>, cat: &[Box<dyn Effect>], f: &Findings) -> Vec
                     run: run.name.clone(),
                     set: "target".into(),
                     value: e.value(&ev.fitted.theta_in[r], run, &sims_t[r]),
+                    more: more(e.as_ref(), &ev.fitted.theta_in[r], run, &sims_t[r]),
                 });
             }
         }
@@ -286,6 +295,7 @@ fn effect_reports(inp: &Input<'_>, cat: &[Box<dyn Effect>], f: &Findings) -> Vec
                         run: run.name.clone(),
                         set: "holdout".into(),
                         value: e.value(&theta_h_in[i][h], run, &sims_h[h]),
+                        more: more(e.as_ref(), &theta_h_in[i][h], run, &sims_h[h]),
                     });
                 }
             }

@@ -3,11 +3,11 @@
 use super::columns::Channel;
 use super::effects::{Effect, Scope};
 use super::error::GapError;
-use super::fit::{fit_cv, stats, subtract, RunState, Sig};
+use super::fit::{fit_cv, stats, subtract, Fitted, RunState, Sig, Stats};
 use super::import::Run;
 use super::replay::{RunEffects, Sim};
 use super::select::Selection;
-use super::signatures::{aligned_sig, base_sse, run_state};
+use super::signatures::{aligned_sig, base_sse, probe_signatures, run_state};
 use super::{replay_all, residual, Input};
 use std::collections::BTreeMap;
 
@@ -128,7 +128,8 @@ pub(super) fn refine(
     let mut prev_sse = f64::INFINITY;
     let mut prev: Option<Thetas> = None;
     for _ in 0..fit.iterations {
-        let sims_in = replay_all(inp, runs, &in_sample_fx(fit, runs, fx0, th))?;
+        let fx_in = in_sample_fx(fit, runs, fx0, th);
+        let sims_in = replay_all(inp, runs, &fx_in)?;
         let sims_cv = replay_cross_fitted(fit, runs, fx0, th)?;
         let sse = base_sse(runs, &sims_in, w);
         if sse >= prev_sse {
@@ -155,12 +156,23 @@ pub(super) fn refine(
             if e.scope() == Scope::Global && !fit_global {
                 continue;
             }
+            if let (Some(grid), Scope::PerRun) = (e.grid(), e.scope()) {
+                search(fit, runs, fx0, th, i, &grid)?;
+                continue;
+            }
             let p = e.params().len();
             let idx: Vec<usize> = (0..runs.len()).filter(|&r| states[r].is_some()).collect();
-            let sigs: Vec<Option<Sig>> = idx
-                .iter()
-                .map(|&r| aligned_sig(e, &runs[r], &sims_in[r], &states[r].as_ref().expect("filtered").chans))
-                .collect();
+            let sigs: Vec<Option<Sig>> = if e.probe_steps(&Sim::default()).is_some() {
+                // Closed-loop signatures at the in-sample replay.
+                let mut all: Vec<Vec<Option<Sig>>> = vec![vec![None]; runs.len()];
+                let st: Vec<Option<&RunState>> = states.iter().map(|s| s.as_ref()).collect();
+                probe_signatures(inp, runs, &fx_in, &sims_in, &cat[j..j + 1], &st, &mut all)?;
+                idx.iter().map(|&r| all[r][0].take()).collect()
+            } else {
+                idx.iter()
+                    .map(|&r| aligned_sig(e, &runs[r], &sims_in[r], &states[r].as_ref().expect("filtered").chans))
+                    .collect()
+            };
             let used: Vec<(usize, &Sig)> = idx
                 .iter()
                 .zip(&sigs)
@@ -176,15 +188,24 @@ pub(super) fn refine(
                     stats(rs, sig, p, ((e.window_s() / rs.dt).round() as usize).max(1))
                 })
                 .collect();
-            // Increments, bounded so the total stays within the effect's bounds.
-            let bounds: Vec<(f64, f64)> = e
-                .bounds()
-                .iter()
-                .zip(&th.all[i])
-                .map(|((lo, hi), t)| (lo - t, hi - t))
-                .collect();
+            // Increments, bounded so the total stays within the effect's
+            // bounds: a global total, or each run's own (per-run values are
+            // fitted run by run, so each run's fit takes its own bounds).
+            let within = |t: &[f64]| -> Vec<(f64, f64)> {
+                e.bounds().iter().zip(t).map(|((lo, hi), t)| (lo - t, hi - t)).collect()
+            };
             let dts: Vec<f64> = used.iter().map(|(r, _)| runs[*r].dt_s).collect();
-            let f = fit_cv(&st, e.scope(), &bounds, &dts);
+            let f = match e.scope() {
+                Scope::Global => fit_cv(&st, e.scope(), &within(&th.all[i]), &dts),
+                Scope::PerRun => per_run_increments(&st, &dts, |k| {
+                    let r = used[k].0;
+                    // The tightest of the in-sample and cross-fitted values' room.
+                    let (a, b, c) = (within(&th.ins[i][r]), within(&th.cv[i][r][0]), within(&th.cv[i][r][1]));
+                    (0..a.len())
+                        .map(|q| (a[q].0.max(b[q].0).max(c[q].0), a[q].1.min(b[q].1).min(c[q].1)))
+                        .collect()
+                }),
+            };
             for (k, (r, sig)) in used.iter().enumerate() {
                 let add = |a: &mut Vec<f64>, b: &[f64]| a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
                 add(&mut th.ins[i][*r], &f.theta_in[k]);
@@ -204,6 +225,144 @@ pub(super) fn refine(
                 }
             }
         }
+    }
+    Ok(())
+}
+
+/// [`fit_cv`] of a per-run effect run by run, each run's increments within
+/// its own bounds (`bounds(k)` for the k-th run of `st`).
+fn per_run_increments(st: &[[Stats; 2]], dts: &[f64], bounds: impl Fn(usize) -> Vec<(f64, f64)>) -> Fitted {
+    let mut out: Option<Fitted> = None;
+    for k in 0..st.len() {
+        let f = fit_cv(&st[k..k + 1], Scope::PerRun, &bounds(k), &dts[k..k + 1]);
+        match &mut out {
+            None => out = Some(f),
+            Some(o) => {
+                o.theta_cv.extend(f.theta_cv);
+                o.theta_in.extend(f.theta_in);
+                o.sse_before.extend(f.sse_before);
+                o.sse_after.extend(f.sse_after);
+                o.d_energy.extend(f.d_energy);
+            }
+        }
+    }
+    out.unwrap_or(Fitted {
+        theta_all: vec![],
+        theta_cv: vec![],
+        theta_in: vec![],
+        sse_before: vec![],
+        sse_after: vec![],
+        d_energy: vec![],
+    })
+}
+
+/// Weighted SSE of a run's residual on the even and on the odd blocks, at
+/// the time scale of `e` (the fitted channels, weighted as the selection).
+fn sse_by_parity(fit: &Fitting<'_>, e: &dyn Effect, run: &Run, sim: &Sim) -> [f64; 2] {
+    let res = residual::residuals(run, sim);
+    let prim = residual::primary(run, sim);
+    let par = run.parities();
+    let l = super::select::window_steps(e, run.dt_s);
+    let mut out = [0.0; 2];
+    for c in residual::fit_channels(run, sim) {
+        let wc = fit.w.get(&c).copied().unwrap_or(1.0) * if Some(c) == prim { 1.0 } else { super::SECONDARY_WEIGHT };
+        for (a, b) in super::fit::windows_in(&run.block_ranges(), run.is_coarse(c), l) {
+            let m = res[&c][a..b].iter().sum::<f64>() / (b - a) as f64;
+            out[par.get(a).copied().unwrap_or(0) as usize] += wc * m * m;
+        }
+    }
+    out
+}
+
+/// Closed-loop search of the per-run effect `i` of the chosen ones over its
+/// grid, one parameter at a time (twice, the second pass also halving the
+/// step around the best in two more rounds). Three searches per run, each
+/// with the other effects at the matching values: the in-sample value on
+/// all blocks, and the value for the even blocks on the odd ones (and the
+/// other way round), so a block is never judged by a value fitted on it.
+fn search(
+    fit: &Fitting<'_>,
+    runs: &[Run],
+    fx0: &[RunEffects],
+    th: &mut Thetas,
+    i: usize,
+    grid: &[Vec<f64>],
+) -> Result<(), GapError> {
+    let e = fit.cat[fit.chosen[i]].as_ref();
+    use rayon::prelude::*;
+    // Run r with the others at their values `which` (0/1 cross-fitted, 2 in-sample) and effect i at `p`.
+    let fx_at = |r: usize, which: usize, p: &[f64]| -> RunEffects {
+        let mut f = fx0[r].clone();
+        for (k, &j) in fit.chosen.iter().enumerate() {
+            let v = if k == i {
+                p
+            } else if which == 2 {
+                &th.ins[k][r][..]
+            } else {
+                &th.cv[k][r][which][..]
+            };
+            fit.cat[j].apply(v, &runs[r], &mut f);
+        }
+        f
+    };
+    let found: Vec<[Vec<f64>; 3]> = (0..runs.len())
+        .into_par_iter()
+        .map(|r| -> Result<[Vec<f64>; 3], GapError> {
+            let mut best = [th.cv[i][r][0].clone(), th.cv[i][r][1].clone(), th.ins[i][r].clone()];
+            for (which, b) in best.iter_mut().enumerate() {
+                // Judged on: the odd blocks for the even blocks' value, and so on.
+                let cost = |p: &[f64]| -> Result<f64, GapError> {
+                    let sim = super::replay::replay(fit.inp.spec, &runs[r], fit.inp.make, &fx_at(r, which, p))?;
+                    let s = sse_by_parity(fit, e, &runs[r], &sim);
+                    Ok(match which {
+                        0 => s[1],
+                        1 => s[0],
+                        _ => s[0] + s[1],
+                    })
+                };
+                let bounds = e.bounds();
+                let mut cur = cost(b)?;
+                for pass in 0..2 {
+                    for q in 0..b.len() {
+                        let mut cands: Vec<f64> = grid[q].clone();
+                        if pass == 1 {
+                            // Halve the grid's step around the best, twice.
+                            cands.clear();
+                            let pos = grid[q].iter().position(|x| (x - b[q]).abs() < 1e-12);
+                            let (lo, hi) = match pos {
+                                Some(k) => (grid[q][k.saturating_sub(1)], grid[q][(k + 1).min(grid[q].len() - 1)]),
+                                None => (b[q], b[q]),
+                            };
+                            cands.extend([
+                                0.5 * (lo + b[q]),
+                                0.5 * (b[q] + hi),
+                                0.25 * (3.0 * b[q] + lo),
+                                0.25 * (3.0 * b[q] + hi),
+                            ]);
+                        }
+                        for x in cands {
+                            let x = x.clamp(bounds[q].0, bounds[q].1);
+                            let mut p = b.clone();
+                            p[q] = x;
+                            let c = cost(&p)?;
+                            if c < cur {
+                                cur = c;
+                                *b = p;
+                            }
+                        }
+                    }
+                }
+            }
+            Ok(best)
+        })
+        .collect::<Result<_, _>>()?;
+    for (r, [cv0, cv1, ins]) in found.into_iter().enumerate() {
+        th.cv[i][r] = [cv0, cv1];
+        th.ins[i][r] = ins;
+    }
+    let n = runs.len().max(1) as f64;
+    for q in 0..th.all[i].len() {
+        th.all[i][q] = th.ins[i].iter().map(|t| t[q]).sum::<f64>() / n;
     }
     Ok(())
 }

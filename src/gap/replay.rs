@@ -71,6 +71,9 @@ pub struct Sim {
     /// The plant's effect parameters as replayed (e.g. the `cold_start`
     /// warm-up temperatures of this engine).
     pub effects: crate::sim::Effects,
+    /// Bounds of the pack's discharge and charge power limits before any
+    /// `battery_power_limit` cut (`Battery::power_limit_bounds`), W; 0 without a battery.
+    pub battery_limit_bounds_w: (f64, f64),
     /// Pack capacity, A·s (0 without a battery), and the span of true SOC
     /// the displayed SOC covers.
     pub capacity_as: f64,
@@ -227,6 +230,11 @@ pub fn replay(
     if let Some(e) = plant.engine.as_ref() {
         pfx.cold_start_hot_c = e.thermal.thermostat_open_c;
     }
+    let battery_limit_bounds_w = plant
+        .battery
+        .as_ref()
+        .map(|b| b.power_limit_bounds())
+        .unwrap_or((0.0, 0.0));
     let plant = plant.with_effects(&pfx).map_err(plant_err)?;
     let mut ctrl = make();
     let mut split = false;
@@ -318,6 +326,7 @@ pub fn replay(
         test_mass_kg: plant.body.mass_kg,
         grade_rad: sampled.grade_rad.clone(),
         effects: pfx,
+        battery_limit_bounds_w,
         capacity_as: plant.battery.as_ref().map(|b| b.capacity_as).unwrap_or(0.0),
         soc_display_range: plant.battery.as_ref().map(|b| b.disp_full - b.disp_zero).unwrap_or(1.0),
         measured_split: split,

@@ -124,6 +124,9 @@ pub struct PerRunValue {
     /// `target` or `holdout`.
     pub set: String,
     pub value: f64,
+    /// Further quantities of the effect for the run, named with their unit
+    /// (e.g. `charge_limit_kw` beside a discharge limit); empty for most.
+    pub more: Vec<(String, f64)>,
 }
 
 #[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
@@ -566,6 +569,20 @@ impl Report {
                 pct(e.cv_gap_after),
                 params.join(" ")
             );
+            // A selected per-run effect's value in every run, in its unit.
+            if e.rank.is_some() && e.scope == Scope::PerRun {
+                for v in &e.per_run {
+                    let more: Vec<String> = v.more.iter().map(|(n, x)| format!("  {n} {x:.4}")).collect();
+                    let _ = writeln!(
+                        s,
+                        "       {:<30} {:>10.4} {}{}",
+                        format!("{} ({})", v.run, v.set),
+                        v.value,
+                        e.value_unit,
+                        more.join("")
+                    );
+                }
+            }
         }
         let _ = writeln!(s, "\nhow much (closed-loop re-run with the selected effects):");
         let g = &self.gap;

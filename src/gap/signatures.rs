@@ -261,3 +261,90 @@ pub(super) fn states_and_signatures(
     }
     Ok(out)
 }
+
+/// Replace the signature of every effect with [`Effect::probe_steps`] by its
+/// closed-loop one: per parameter, (replay with the parameter moved by its
+/// step − the replay)/step on the run's fitted channels. It reads the model
+/// only, never the measured data (as every signature).
+pub(super) fn probe_signatures(
+    inp: &super::Input<'_>,
+    runs: &[Run],
+    fx: &[super::replay::RunEffects],
+    sims: &[Sim],
+    cat: &[Box<dyn Effect>],
+    states: &[Option<&RunState>],
+    sigs: &mut [Vec<Option<Sig>>],
+) -> Result<(), GapError> {
+    let found: Vec<Vec<(usize, Option<Sig>)>> = (0..runs.len())
+        .into_par_iter()
+        .map(|r| -> Result<Vec<(usize, Option<Sig>)>, GapError> {
+            let Some(rs) = states[r] else { return Ok(Vec::new()) };
+            let mut out = Vec::new();
+            for (j, e) in cat.iter().enumerate() {
+                let Some(steps) = e.probe_steps(&sims[r]) else { continue };
+                if !e.available(&runs[r], &sims[r]) {
+                    out.push((j, None));
+                    continue;
+                }
+                out.push((
+                    j,
+                    probed(inp, e.as_ref(), &runs[r], &fx[r], &sims[r], &rs.chans, &steps)?,
+                ));
+            }
+            Ok(out)
+        })
+        .collect::<Result<_, _>>()?;
+    for (r, f) in found.into_iter().enumerate() {
+        for (j, sig) in f {
+            sigs[r][j] = sig;
+        }
+    }
+    Ok(())
+}
+
+/// The closed-loop signature of one run (`None` when it moves nothing).
+fn probed(
+    inp: &super::Input<'_>,
+    e: &dyn Effect,
+    run: &Run,
+    fx: &super::replay::RunEffects,
+    sim: &Sim,
+    chans: &[Channel],
+    steps: &[f64],
+) -> Result<Option<Sig>, GapError> {
+    let p = e.params().len();
+    let mut out: Sig = chans.iter().map(|_| vec![Vec::new(); p]).collect();
+    let mut any = false;
+    for (j, &h) in steps.iter().enumerate() {
+        if h == 0.0 {
+            continue;
+        }
+        let mut dp = vec![0.0; p];
+        dp[j] = h;
+        let mut f = fx.clone();
+        e.apply(&dp, run, &mut f);
+        let moved = super::replay::replay(inp.spec, run, inp.make, &f)?;
+        for (ci, c) in chans.iter().enumerate() {
+            let (Some(a), Some(b)) = (moved.ch.get(c), sim.ch.get(c)) else {
+                continue;
+            };
+            let col: Vec<f64> = a
+                .iter()
+                .zip(b)
+                .map(|(x, y)| {
+                    let d = (x - y) / h;
+                    if d.is_finite() {
+                        d
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            if col.iter().any(|x| *x != 0.0) {
+                any = true;
+                out[ci][j] = col;
+            }
+        }
+    }
+    Ok(any.then_some(out))
+}

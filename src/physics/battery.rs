@@ -193,6 +193,20 @@ impl Battery {
         self.ocv_pack.eval(soc)
     }
 
+    /// Upper bounds of the terminal power limits (discharge, charge), W: the
+    /// caps, or the peak current at the highest OCV (discharge) and at the
+    /// cell voltage ceiling (charge). [`Battery::power_limits`] never
+    /// exceeds them, so a cap set at these values changes nothing.
+    pub fn power_limit_bounds(&self) -> (f64, f64) {
+        let ocv_max = self.ocv_v(0.0).max(self.ocv_v(1.0));
+        (
+            self.p_dis_cap_w
+                .min(self.limits.discharge_peak_a.max(self.limits.discharge_cont_a) * ocv_max),
+            self.p_chg_cap_w
+                .min(self.limits.charge_peak_a.max(self.limits.charge_cont_a) * self.u_max_v),
+        )
+    }
+
     /// Whether the discharge and charge resistance maps have the same axes
     /// (then [`Battery::lookup`] may locate SOC and temperature once).
     pub fn r_maps_share_axes(&self) -> bool {

@@ -46,6 +46,12 @@ pub struct Effects {
     pub start_fuel_g: f64,
     /// `engine_efficiency` (base calibration): fuel × (1 + k).
     pub fuel_scale_frac: f64,
+    /// `battery_power_limit`: the shares of the bounds of the pack's
+    /// discharge and charge power limits
+    /// ([`crate::physics::battery::Battery::power_limit_bounds`]) a derating
+    /// BMS takes away (a failing block, a cold or hot pack), 0..1.
+    pub battery_dis_cut: f64,
+    pub battery_chg_cut: f64,
 }
 
 impl Default for Effects {
@@ -66,6 +72,8 @@ impl Default for Effects {
             cold_start_cold_c: 20.0,
             start_fuel_g: 0.0,
             fuel_scale_frac: 0.0,
+            battery_dis_cut: 0.0,
+            battery_chg_cut: 0.0,
         }
     }
 }
@@ -148,6 +156,20 @@ impl Plant {
                     .map_err(|x| fail("battery_r_per_k", x.into()))?;
                 b.r_charge = scale_over_temp(&b.r_charge, e.battery_r_ref_c, &f)
                     .map_err(|x| fail("battery_r_per_k", x.into()))?;
+            }
+        }
+        if e.battery_dis_cut != 0.0 || e.battery_chg_cut != 0.0 {
+            if let Some(b) = &mut self.battery {
+                let (dis, chg) = b.power_limit_bounds();
+                let cap = |bound: f64, cut: f64, field: &str| {
+                    if (0.0..1.0).contains(&cut) {
+                        Ok(bound * (1.0 - cut))
+                    } else {
+                        Err(fail(field, PlantFault::PowerLimitCut(cut)))
+                    }
+                };
+                b.p_dis_cap_w = cap(dis, e.battery_dis_cut, "battery_dis_cut")?;
+                b.p_chg_cap_w = cap(chg, e.battery_chg_cut, "battery_chg_cut")?;
             }
         }
         self.effects = e.clone();

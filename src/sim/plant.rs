@@ -172,6 +172,8 @@ pub enum PlantFault {
     MassNotPositive(f64),
     #[error("{0} leaves no efficiency")]
     NoEfficiency(f64),
+    #[error("a power-limit cut of {0} is not a share in [0, 1)")]
+    PowerLimitCut(f64),
 }
 
 fn curve(c: &TorqueCurve, field: &str, v: &str) -> Result<Table1, PlantError> {

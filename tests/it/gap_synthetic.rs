@@ -551,3 +551,54 @@ fn signal_delay() {
         truth: Truth::Global(vec![d]),
     });
 }
+
+/// A battery ECU derating the pack (Wout/Win cut per run) on a power split
+/// whose strategy reads the limits: the engine then runs and covers what
+/// the battery no longer gives. Both limits of every run are recovered.
+#[test]
+fn battery_power_limit() {
+    // (Wout, Win) per target run, kW; the pack's bounds are 14 kW / 20.16 kW.
+    let limits = [(3.0, 4.0), (1.5, 2.5), (5.0, 6.0), (2.0, 3.0)];
+    let (bd, bc) = (14.0, 20.16);
+    let cs = |c: &'static str| RunSpec::new(c).soc(0.55).coolant(85.0);
+    let base: Vec<RunSpec> = ["wltc3b", "udds", "artemis_urban", "ftp75"].map(cs).to_vec();
+    let target: Vec<RunSpec> = ["wltc3b", "udds", "artemis_urban", "artemis_rural"]
+        .map(cs)
+        .into_iter()
+        .zip(limits)
+        .map(|(r, (d, c))| {
+            r.with(|f| {
+                f.plant.battery_dis_cut = 1.0 - d / bd;
+                f.plant.battery_chg_cut = 1.0 - c / bc;
+            })
+        })
+        .collect();
+    let c = Case {
+        vehicle: "prius_c_split",
+        effect: "battery_power_limit",
+        cols: PHEV_COLS,
+        base,
+        target,
+        truth: Truth::PerRun(limits.iter().map(|l| l.0).collect()),
+    };
+    let (r, got, want, line) = run_case(&c);
+    assert_eq!(
+        r.selected.first().map(String::as_str),
+        Some("battery_power_limit"),
+        "{line}"
+    );
+    let e = r.effects.iter().find(|e| e.name == "battery_power_limit").unwrap();
+    let win: Vec<f64> = e
+        .per_run
+        .iter()
+        .filter(|p| p.set == "target")
+        .map(|p| p.more[0].1)
+        .collect();
+    println!("Win true {:?} recovered {win:?}", limits.map(|l| l.1));
+    for (g, w) in got.iter().zip(&want) {
+        assert!((g - w).abs() <= 0.3 * w, "Wout: {line}");
+    }
+    for (g, l) in win.iter().zip(limits) {
+        assert!((g - l.1).abs() <= 0.3 * l.1, "Win {win:?}: {line}");
+    }
+}

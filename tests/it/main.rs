@@ -20,6 +20,7 @@ mod explain_examples;
 mod gap_cold_start;
 mod gap_import;
 mod gap_jlu;
+mod gap_prius_derate;
 mod gap_strategy_pair;
 mod gap_synthetic;
 mod gap_tum;

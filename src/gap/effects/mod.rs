@@ -7,6 +7,7 @@
 //! decaying with coolant temperature, …) are told apart by it.
 
 mod aux_load;
+mod battery_power_limit;
 mod battery_temperature;
 mod cold_start;
 mod drivetrain_loss;
@@ -122,10 +123,11 @@ pub enum EffectId {
     SocBias,
     SignalDelay,
     EngineEfficiency,
+    BatteryPowerLimit,
 }
 
 impl EffectId {
-    pub const ALL: [EffectId; 13] = [
+    pub const ALL: [EffectId; 14] = [
         EffectId::AuxLoad,
         EffectId::HvacLoad,
         EffectId::BatteryTemperature,
@@ -139,6 +141,7 @@ impl EffectId {
         EffectId::SocBias,
         EffectId::SignalDelay,
         EffectId::EngineEfficiency,
+        EffectId::BatteryPowerLimit,
     ];
 
     /// The fixed name (`aux_load`, …).
@@ -157,6 +160,7 @@ impl EffectId {
             EffectId::SocBias => "soc_bias",
             EffectId::SignalDelay => "signal_delay",
             EffectId::EngineEfficiency => "engine_efficiency",
+            EffectId::BatteryPowerLimit => "battery_power_limit",
         }
     }
 
@@ -208,11 +212,32 @@ pub trait Effect: Sync {
     fn value(&self, p: &[f64], run: &Run, sim: &Sim) -> f64;
     /// Unit of [`Effect::value`].
     fn value_unit(&self) -> &'static str;
+    /// Further quantities of the effect for one run, each named with its
+    /// unit (a second limit, …); none by default.
+    fn more_values(&self, _p: &[f64], _run: &Run, _sim: &Sim) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
     /// Time scale of the signature, s: residuals are compared as means over
     /// windows of this length (by default the 60 s blocks: the scale of the
     /// energy error; sample-scale effects override it).
     fn window_s(&self) -> f64 {
         60.0
+    }
+    /// Effects whose response is far from linear and shaped by the
+    /// strategy's own reaction (a lower battery limit that keeps the engine
+    /// running) are fitted on a closed-loop signature instead: per
+    /// parameter, the change of the compared channels when the run is
+    /// replayed with the parameter moved by this step from the replay's
+    /// value (`sim.effects`). `None` (the default): the analytic [`Effect::signature`].
+    fn probe_steps(&self, _sim: &Sim) -> Option<Vec<f64>> {
+        None
+    }
+    /// Effects whose closed-loop response has steps (a limit that flips the
+    /// strategy's decisions) are refined by a search over these candidate
+    /// values per parameter (closed-loop re-runs, one coordinate at a time),
+    /// not by Gauss-Newton; `None` (the default): Gauss-Newton.
+    fn grid(&self) -> Option<Vec<Vec<f64>>> {
+        None
     }
     /// Physical bounds of the parameters (the fit clamps to them).
     fn bounds(&self) -> Vec<(f64, f64)> {
@@ -244,6 +269,7 @@ pub fn catalogue() -> Vec<Box<dyn Effect>> {
         Box::new(soc_bias::SocBias),
         Box::new(signal_delay::SignalDelay),
         Box::new(engine_efficiency::EngineEfficiency),
+        Box::new(battery_power_limit::BatteryPowerLimit),
     ]
 }
 

@@ -3,7 +3,6 @@
 
 use emsc::gap::columns::{self, ColumnMap};
 use emsc::gap::import::{self, Run};
-use emsc::hcu::signals::Actuator;
 use emsc::hcu::Controller;
 use emsc::vehicle::VehicleSpec;
 use std::path::{Path, PathBuf};
@@ -30,16 +29,7 @@ pub fn factory_dt(stem: &str, spec: &VehicleSpec, dt: f64) -> impl Fn() -> Box<d
     let spath = vpath.parent().unwrap().join(&spec.strategy);
     let vfile = emsc::diag::SourceFile::new(vpath.display().to_string(), std::fs::read_to_string(&vpath).unwrap());
     let sfile = emsc::diag::SourceFile::new(spath.display().to_string(), std::fs::read_to_string(&spath).unwrap());
-    let mut acts = vec![Actuator::Mode];
-    if spec.engine.is_some() {
-        acts.extend([Actuator::EngineOn, Actuator::EngineTorque, Actuator::ClutchClosed]);
-    }
-    if spec.p0.is_some() {
-        acts.push(Actuator::P0Torque);
-    }
-    if spec.p2.is_some() {
-        acts.push(Actuator::P2Torque);
-    }
+    let acts = spec.actuators();
     let ctx = emsc::VehicleContext {
         file: &vfile,
         calibration: &spec.calibration,
