@@ -266,8 +266,12 @@ fn sse_by_parity(fit: &Fitting<'_>, e: &dyn Effect, run: &Run, sim: &Sim) -> [f6
     let mut out = [0.0; 2];
     for c in residual::fit_channels(run, sim) {
         let wc = fit.w.get(&c).copied().unwrap_or(1.0) * if Some(c) == prim { 1.0 } else { super::SECONDARY_WEIGHT };
+        let Some(e) = res.get(&c) else { continue };
         for (a, b) in super::fit::windows_in(&run.block_ranges(), run.is_coarse(c), l) {
-            let m = res[&c][a..b].iter().sum::<f64>() / (b - a) as f64;
+            let Some(x) = e.get(a..b.min(e.len())).filter(|x| !x.is_empty()) else {
+                continue;
+            };
+            let m = x.iter().sum::<f64>() / x.len() as f64;
             out[par.get(a).copied().unwrap_or(0) as usize] += wc * m * m;
         }
     }
@@ -275,7 +279,8 @@ fn sse_by_parity(fit: &Fitting<'_>, e: &dyn Effect, run: &Run, sim: &Sim) -> [f6
 }
 
 /// Closed-loop search of the per-run effect `i` of the chosen ones over its
-/// grid, one parameter at a time (twice, the second pass also halving the
+/// grid (values with which the model no longer follows the log's speed
+/// excluded), one parameter at a time (twice, the second pass also halving the
 /// step around the best in two more rounds). Three searches per run, each
 /// with the other effects at the matching values: the in-sample value on
 /// all blocks, and the value for the even blocks on the odd ones (and the

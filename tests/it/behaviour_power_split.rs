@@ -216,3 +216,37 @@ fn on_the_road_log_engine_on_share_and_battery_power_are_the_cars() {
         "battery power percentiles off"
     );
 }
+
+/// With the derated pack of the log's segment 4 (Wout 1.5 kW, Win 2.5 kW)
+/// the power split keeps its battery within both limits every step: MG1
+/// turning backwards at speed motors with a negative torque, and the
+/// limiter scales it by its power (it once drew up to 2.9 kW). The engine
+/// then runs all the time, as in the car.
+#[test]
+fn a_derated_pack_stays_within_its_limits_and_keeps_the_engine_running() {
+    use emsc::measured::columns::Channel;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let map_text = std::fs::read_to_string(root.join("measured/prius_c.ron")).unwrap();
+    let map = emsc::measured::columns::parse("prius_c.ron", &map_text).unwrap();
+    let spec = crate::gap_support::spec(STEM);
+    let make = crate::gap_support::factory(STEM, &spec);
+    let run = emsc::measured::import::import(
+        &root.join("measured/prius_c/segment4.csv.gz"),
+        &map,
+        crate::gap_support::DT,
+    )
+    .unwrap();
+    let (wout, win) = (1500.0, 2500.0);
+    let mut fx = emsc::gap::replay::RunEffects::default();
+    let (bd, bc) = (14000.0, 20160.0);
+    fx.plant.battery_dis_cut = 1.0 - wout / bd;
+    fx.plant.battery_chg_cut = 1.0 - win / bc;
+    let sim = emsc::gap::replay::replay(&spec, &run, &make, &fx).unwrap();
+    assert_eq!(sim.battery_limit_bounds_w, (bd, bc));
+    let p = &sim.ch[&Channel::BatteryPower];
+    let (lo, hi) = p.iter().fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+    println!("battery power {lo:.0} … {hi:.0} W");
+    assert!(hi <= wout + 1.0 && lo >= -win - 1.0, "{lo} … {hi} W");
+    let on = sim.engine_on.iter().sum::<f64>() / sim.engine_on.len() as f64;
+    assert!(on > 0.99, "engine on {on}");
+}

@@ -15,25 +15,24 @@ pub(super) struct Scaled {
     pub ev: Eval,
 }
 
-/// Scale the motoring (sign > 0) or generating (sign < 0) machine torques by s.
+/// Scale the motoring (sign > 0) or generating (sign < 0) machine torques by
+/// s. Motoring is by power, not by torque: a machine turning backwards (MG1
+/// on a power split's sun at high road speed and low engine speed) motors
+/// with a negative torque. `w` = the machines' speeds (P0, P2, P4).
 #[inline]
-fn scaled(base: &Act, s: f64, sign: f64) -> Act {
+fn scaled(base: &Act, s: f64, sign: f64, w: (f64, f64, f64)) -> Act {
+    let pick = |t: f64, w: f64| {
+        let dir = if w < 0.0 { -sign } else { sign };
+        if t * dir > 0.0 {
+            t * s
+        } else {
+            t
+        }
+    };
     Act {
-        t_p0: if base.t_p0 * sign > 0.0 {
-            base.t_p0 * s
-        } else {
-            base.t_p0
-        },
-        t_p2: if base.t_p2 * sign > 0.0 {
-            base.t_p2 * s
-        } else {
-            base.t_p2
-        },
-        t_p4: if base.t_p4 * sign > 0.0 {
-            base.t_p4 * s
-        } else {
-            base.t_p4
-        },
+        t_p0: pick(base.t_p0, w.0),
+        t_p2: pick(base.t_p2, w.1),
+        t_p4: pick(base.t_p4, w.2),
         ..*base
     }
 }
@@ -107,10 +106,11 @@ impl Plant {
             ((blim.discharge_w - p_dcdc_in).max(0.0), blim.charge_w + p_dcdc_in)
         };
         let mut limited = false;
+        let w = (x.ev.w_p0, x.ev.w_p2, x.ev.w_p4);
         if x.ev.p_motors() > avail_dis {
             let mut base = x.act;
             let probe = |base: &Act, s: f64| {
-                let ev = self.evaluate(pre, ctx, &scaled(base, s, 1.0));
+                let ev = self.evaluate(pre, ctx, &scaled(base, s, 1.0, w));
                 Probe {
                     s,
                     g: ev.p_motors() - avail_dis,
@@ -131,14 +131,14 @@ impl Plant {
             } else {
                 largest_feasible(lo, hi_g, |s| probe(&base, s))
             };
-            x.act = scaled(&base, p.s, 1.0);
+            x.act = scaled(&base, p.s, 1.0, w);
             x.ev = p.ev;
             limited = true;
         }
         if x.ev.p_motors() < -avail_chg {
             let base = x.act;
             let probe = |s: f64| {
-                let ev = self.evaluate(pre, ctx, &scaled(&base, s, -1.0));
+                let ev = self.evaluate(pre, ctx, &scaled(&base, s, -1.0, w));
                 Probe {
                     s,
                     g: -avail_chg - ev.p_motors(),
@@ -146,7 +146,7 @@ impl Plant {
                 }
             };
             let p = largest_feasible(probe(0.0), -avail_chg - x.ev.p_motors(), probe);
-            x.act = scaled(&base, p.s, -1.0);
+            x.act = scaled(&base, p.s, -1.0, w);
             x.ev = p.ev;
             limited = true;
         }
