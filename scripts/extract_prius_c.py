@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Extract the bundled Prius c segments (measured/prius_c/segmentN.csv.gz)
+"""Extract the bundled Prius c segments (measured/prius_c/segment1-3.csv.gz,
+normal operation; measured/prius_c_derate/segment4-7.csv.gz, battery derate)
 from the combined 1 Hz OBD file of the aomanchuria/SeniorPrius log
 (archive triangle_of_death_records_092222.zip, GPL-3.0), as documented in
 measured/prius_c/README.md: time restarts at 0 per segment, rows with a
@@ -7,6 +8,7 @@ repeated ECU time stamp are dropped, only the listed columns are kept,
 nothing is interpolated.
 
 usage: extract_prius_c.py COMBINED_CSV OUT_DIR [SEGMENT ...]
+(it reproduces the bundled files byte for byte)
 """
 import csv
 import gzip

@@ -241,6 +241,20 @@ pub struct Fitted {
     pub d_energy: Vec<f64>,
 }
 
+impl Fitted {
+    /// No runs fitted yet.
+    pub fn empty() -> Fitted {
+        Fitted {
+            theta_all: vec![],
+            theta_cv: vec![],
+            theta_in: vec![],
+            sse_before: vec![],
+            sse_after: vec![],
+            d_energy: vec![],
+        }
+    }
+}
+
 /// Fit one effect over `runs` with cross-validation. `st[r]` = stats of run r.
 pub fn fit_cv(st: &[[Stats; 2]], scope: Scope, bounds: &[(f64, f64)], dts: &[f64]) -> Fitted {
     let p = bounds.len();
@@ -253,14 +267,7 @@ pub fn fit_cv(st: &[[Stats; 2]], scope: Scope, bounds: &[(f64, f64)], dts: &[f64
     let mut all = tot[0].clone();
     all.add(&tot[1]);
     let v = |d: &DVector<f64>| d.iter().copied().collect::<Vec<f64>>();
-    let mut out = Fitted {
-        theta_all: vec![],
-        theta_cv: vec![],
-        theta_in: vec![],
-        sse_before: vec![],
-        sse_after: vec![],
-        d_energy: vec![],
-    };
+    let mut out = Fitted::empty();
     match scope {
         Scope::Global => {
             let th_all = solve(&all.a, &all.b_in, bounds);

@@ -246,14 +246,7 @@ fn per_run_increments(st: &[[Stats; 2]], dts: &[f64], bounds: impl Fn(usize) -> 
             }
         }
     }
-    out.unwrap_or(Fitted {
-        theta_all: vec![],
-        theta_cv: vec![],
-        theta_in: vec![],
-        sse_before: vec![],
-        sse_after: vec![],
-        d_energy: vec![],
-    })
+    out.unwrap_or_else(Fitted::empty)
 }
 
 /// Weighted SSE of a run's residual on the even and on the odd blocks, at

@@ -231,7 +231,7 @@ fn a_derated_pack_stays_within_its_limits_and_keeps_the_engine_running() {
     let spec = crate::gap_support::spec(STEM);
     let make = crate::gap_support::factory(STEM, &spec);
     let run = emsc::measured::import::import(
-        &root.join("measured/prius_c/segment4.csv.gz"),
+        &root.join("measured/prius_c_derate/segment4.csv.gz"),
         &map,
         crate::gap_support::DT,
     )

@@ -1,4 +1,5 @@
-//! The Prius c road log (`measured/prius_c/`): in segments 4–7 a failing
+//! The Prius c road log (`measured/prius_c/`, `measured/prius_c_derate/`):
+//! in segments 4–7 a failing
 //! battery block made the battery ECU cut its limits from about +14/−17 kW
 //! to +1.5/−2.5 kW (Wout/Win), and the engine ran all the time. `emsc gap`
 //! on the power-split model, calibrated on the normal segments 1–3, names
@@ -17,7 +18,10 @@ fn segments(which: &[u32]) -> Vec<Run> {
     let m = map("prius_c");
     which
         .iter()
-        .map(|s| import::import(&root().join(format!("measured/prius_c/segment{s}.csv.gz")), &m, DT).unwrap())
+        .map(|s| {
+            let dir = if *s <= 3 { "prius_c" } else { "prius_c_derate" };
+            import::import(&root().join(format!("measured/{dir}/segment{s}.csv.gz")), &m, DT).unwrap()
+        })
         .collect()
 }
 
