@@ -161,46 +161,44 @@ fn a_fit_range_without_its_prior_is_a_located_error() {
 
 /// The Prius c road log (normal operation, 690 s in three segments), split
 /// at 179 s of its third segment into two halves of equal length: fitted on
-/// one, judged on the other, both ways. The car is a power split, replayed
-/// as the nearest supported architecture (P0-P2).
+/// one, judged on the other, both ways; with the car's power split and with
+/// the P0-P2 approximation the identification was first built on.
 #[test]
 fn prius_c_halves_both_ways() {
     let read = |p: &str| std::fs::read_to_string(root().join(p)).unwrap();
-    let vehicle = Vehicle::parse(SourceFile::new("vehicles/prius_c.ron", read("vehicles/prius_c.ron"))).unwrap();
-    let opts = SetupOptions {
-        dt_s: DT,
-        ..Default::default()
-    };
-    let st = load(
-        vehicle,
-        SourceFile::new("strategies/prius_c.ems", read("strategies/prius_c.ems")),
-        &opts,
-    )
-    .unwrap_or_else(|e| panic!("{e:?}"));
     let m = map("prius_c");
     let runs: Vec<Run> = (1..=3)
         .map(|k| import(&root().join(format!("measured/prius_c/segment{k}.csv.gz")), &m, DT).unwrap())
         .collect();
-    for windows in [[(179.0, f64::INFINITY)], [(0.0, 179.0)]] {
-        let found = identify::identify(&Input {
-            setup: &st,
-            fit: &runs,
-            holdout: &[],
-            held_windows: &windows,
-            held_steps: &[],
-        })
-        .unwrap_or_else(|e| panic!("{e:?}"));
-        let r = &found.report;
-        let (p, i) = (
-            r.held_windows_prior.as_ref().unwrap().engine_on_agreement,
-            r.held_windows_identified.as_ref().unwrap().engine_on_agreement,
-        );
-        let tree = r.baseline.held_windows.unwrap();
-        eprintln!("prius c, held out {windows:?}: prior {p:.3}, identified {i:.3}, tree {tree:.3}");
-        assert!(
-            i > p && i > tree,
-            "held out {windows:?}: prior {p}, identified {i}, tree {tree}"
-        );
+    for stem in ["prius_c_split", "prius_c"] {
+        let (v, s) = (format!("vehicles/{stem}.ron"), format!("strategies/{stem}.ems"));
+        let vehicle = Vehicle::parse(SourceFile::new(v.as_str(), read(&v))).unwrap();
+        let opts = SetupOptions {
+            dt_s: DT,
+            ..Default::default()
+        };
+        let st = load(vehicle, SourceFile::new(s.as_str(), read(&s)), &opts).unwrap_or_else(|e| panic!("{e:?}"));
+        for windows in [[(179.0, f64::INFINITY)], [(0.0, 179.0)]] {
+            let found = identify::identify(&Input {
+                setup: &st,
+                fit: &runs,
+                holdout: &[],
+                held_windows: &windows,
+                held_steps: &[],
+            })
+            .unwrap_or_else(|e| panic!("{e:?}"));
+            let r = &found.report;
+            let (p, i) = (
+                r.held_windows_prior.as_ref().unwrap().engine_on_agreement,
+                r.held_windows_identified.as_ref().unwrap().engine_on_agreement,
+            );
+            let tree = r.baseline.held_windows.unwrap();
+            eprintln!("{stem}, held out {windows:?}: prior {p:.3}, identified {i:.3}, tree {tree:.3}");
+            assert!(
+                i > p && i > tree,
+                "{stem}, held out {windows:?}: prior {p}, identified {i}, tree {tree}"
+            );
+        }
     }
 }
 
