@@ -117,7 +117,7 @@ fn warm_and_at_low_power_the_engine_is_off() {
             "no power threshold",
             mutant(
                 STEM,
-                "param p_on       : kW   = 10 kW;",
+                "param p_on       : kW   = 10 kW   fit in [2 kW, 30 kW];",
                 "param p_on       : kW   = 0 kW;",
             ),
         )],
