@@ -162,8 +162,9 @@ pub(super) fn refine(
             }
             let p = e.params().len();
             let idx: Vec<usize> = (0..runs.len()).filter(|&r| states[r].is_some()).collect();
+            // An effect with closed-loop signatures (whatever the replay, so
+            // asked of an empty one) is re-linearised by re-runs too.
             let sigs: Vec<Option<Sig>> = if e.probe_steps(&Sim::default()).is_some() {
-                // Closed-loop signatures at the in-sample replay.
                 let mut all: Vec<Vec<Option<Sig>>> = vec![vec![None]; runs.len()];
                 let st: Vec<Option<&RunState>> = states.iter().map(|s| s.as_ref()).collect();
                 probe_signatures(inp, runs, &fx_in, &sims_in, &cat[j..j + 1], &st, &mut all)?;
@@ -272,9 +273,9 @@ fn sse_by_parity(fit: &Fitting<'_>, e: &dyn Effect, run: &Run, sim: &Sim) -> [f6
 }
 
 /// Closed-loop search of the per-run effect `i` of the chosen ones over its
-/// grid (values with which the model no longer follows the log's speed
-/// excluded), one parameter at a time (twice, the second pass also halving the
-/// step around the best in two more rounds). Three searches per run, each
+/// grid, one parameter at a time: first over the whole grid, then over the
+/// midpoints and quarter points between the best and its grid neighbours.
+/// Three searches per run, each
 /// with the other effects at the matching values: the in-sample value on
 /// all blocks, and the value for the even blocks on the odd ones (and the
 /// other way round), so a block is never judged by a value fitted on it.
@@ -324,7 +325,7 @@ fn search(
                     for q in 0..b.len() {
                         let mut cands: Vec<f64> = grid[q].clone();
                         if pass == 1 {
-                            // Halve the grid's step around the best, twice.
+                            // Halve and quarter the grid's step around the best.
                             cands.clear();
                             let pos = grid[q].iter().position(|x| (x - b[q]).abs() < 1e-12);
                             let (lo, hi) = match pos {

@@ -5,16 +5,22 @@
 //! the derate takes away, per run; its value is the limit itself (Wout, and
 //! Win as a magnitude), kW.
 //!
-//! Signature: clipping is not linear in the limit, and its tangent is zero
-//! wherever the model never reaches its limit (a nominal replay of a derated
-//! run reaches it nowhere), so the signature is the secant from the replay's
-//! limits to a fixed share of them ([`SECANT_SHARE`]): the battery power
-//! beyond that reference limit is taken off (discharge) or given back
-//! (charge) per watt the limit moves, and in traction the engine's fuel
-//! follows at the replay's marginal rate. The share is fixed, not searched on
-//! the run (a limit found on the whole run would shape the regressor with the
-//! blocks it is judged on); the closed-loop refinement corrects what the
-//! secant misses, among it the strategy's own reaction to lower limits.
+//! Clipping is not linear in the limit, its tangent is zero wherever the
+//! model never reaches its limit (a nominal replay of a derated run reaches
+//! it nowhere), and the strategy reacts to a lower limit (a power split keeps
+//! its engine running). So:
+//! - the selection's signature is closed-loop ([`Effect::probe_steps`]): the
+//!   change of the compared channels when the run is replayed with the limit
+//!   at a fixed share of it ([`SECANT_SHARE`]), the model's response only;
+//! - the refinement is a search over a fixed grid of limits with closed-loop
+//!   re-runs ([`Effect::grid`]), the response having steps where decisions flip;
+//! - [`Effect::signature`] is the open-loop secant to that same share (the
+//!   battery power beyond the reference limit taken off or given back, the
+//!   engine's fuel following in traction), for the fits that have no replay
+//!   at hand (the strategy pairing).
+//!
+//! The share is fixed, not searched on the run: a limit found on the whole
+//! run would shape the regressor with the blocks it is judged on.
 use super::EffectId;
 use super::*;
 
@@ -132,7 +138,7 @@ impl Effect for BatteryPowerLimit {
         Some(vec![step(fx.battery_dis_cut), step(fx.battery_chg_cut)])
     }
     /// Limits from the bound down to 2 % of it, a factor of about 1.4
-    /// apart (the search then halves the step around the best, twice).
+    /// apart (the search then refines between the best and its neighbours).
     fn grid(&self) -> Option<Vec<Vec<f64>>> {
         let left = [1.0, 0.7, 0.5, 0.35, 0.25, 0.18, 0.13, 0.09, 0.065, 0.045, 0.03, 0.02];
         let cuts: Vec<f64> = left.iter().map(|s| 1.0 - s).collect();
