@@ -255,10 +255,8 @@ pub fn diagnose_with(
     let w = weights(&inp.target, &sims_t);
     let (mut st_t, mut sig_t) = states_and_signatures(&inp.target, &sims_t, &cat, &w)?;
     let (mut st_h, mut sig_h) = states_and_signatures(&inp.holdout, &sims_h, &cat, &w)?;
-    let some_t: Vec<Option<&fit::RunState>> = st_t.iter().map(Some).collect();
-    signatures::probe_signatures(inp, &inp.target, &fx_t, &sims_t, &cat, &some_t, &mut sig_t)?;
-    let some_h: Vec<Option<&fit::RunState>> = st_h.iter().map(Some).collect();
-    signatures::probe_signatures(inp, &inp.holdout, &fx_h, &sims_h, &cat, &some_h, &mut sig_h)?;
+    signatures::probe_signatures(inp, &inp.target, &fx_t, &sims_t, &cat, &st_t, &mut sig_t)?;
+    signatures::probe_signatures(inp, &inp.holdout, &fx_h, &sims_h, &cat, &st_h, &mut sig_h)?;
     // 3. Where (before), with the engine decisions where the split is the strategy's.
     let where_before = localise(&inp.target, &sims_t);
     let where_per_run = localise_per_run(&inp.target, &sims_t);

@@ -7,7 +7,7 @@ use super::fit::{fit_cv, stats, subtract, Fitted, RunState, Sig, Stats};
 use super::import::Run;
 use super::replay::{RunEffects, Sim};
 use super::select::Selection;
-use super::signatures::{aligned_sig, base_sse, probe_signatures, run_state};
+use super::signatures::{aligned_sig, base_sse, run_state};
 use super::{replay_all, residual, Input};
 use std::collections::BTreeMap;
 
@@ -128,8 +128,7 @@ pub(super) fn refine(
     let mut prev_sse = f64::INFINITY;
     let mut prev: Option<Thetas> = None;
     for _ in 0..fit.iterations {
-        let fx_in = in_sample_fx(fit, runs, fx0, th);
-        let sims_in = replay_all(inp, runs, &fx_in)?;
+        let sims_in = replay_all(inp, runs, &in_sample_fx(fit, runs, fx0, th))?;
         let sims_cv = replay_cross_fitted(fit, runs, fx0, th)?;
         let sse = base_sse(runs, &sims_in, w);
         if sse >= prev_sse {
@@ -162,18 +161,10 @@ pub(super) fn refine(
             }
             let p = e.params().len();
             let idx: Vec<usize> = (0..runs.len()).filter(|&r| states[r].is_some()).collect();
-            // An effect with closed-loop signatures (whatever the replay, so
-            // asked of an empty one) is re-linearised by re-runs too.
-            let sigs: Vec<Option<Sig>> = if e.probe_steps(&Sim::default()).is_some() {
-                let mut all: Vec<Vec<Option<Sig>>> = vec![vec![None]; runs.len()];
-                let st: Vec<Option<&RunState>> = states.iter().map(|s| s.as_ref()).collect();
-                probe_signatures(inp, runs, &fx_in, &sims_in, &cat[j..j + 1], &st, &mut all)?;
-                idx.iter().map(|&r| all[r][0].take()).collect()
-            } else {
-                idx.iter()
-                    .map(|&r| aligned_sig(e, &runs[r], &sims_in[r], &states[r].as_ref().expect("filtered").chans))
-                    .collect()
-            };
+            let sigs: Vec<Option<Sig>> = idx
+                .iter()
+                .map(|&r| aligned_sig(e, &runs[r], &sims_in[r], &states[r].as_ref().expect("filtered").chans))
+                .collect();
             let used: Vec<(usize, &Sig)> = idx
                 .iter()
                 .zip(&sigs)

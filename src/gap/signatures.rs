@@ -272,13 +272,13 @@ pub(super) fn probe_signatures(
     fx: &[super::replay::RunEffects],
     sims: &[Sim],
     cat: &[Box<dyn Effect>],
-    states: &[Option<&RunState>],
+    states: &[RunState],
     sigs: &mut [Vec<Option<Sig>>],
 ) -> Result<(), GapError> {
     let found: Vec<Vec<(usize, Option<Sig>)>> = (0..runs.len())
         .into_par_iter()
         .map(|r| -> Result<Vec<(usize, Option<Sig>)>, GapError> {
-            let Some(rs) = states[r] else { return Ok(Vec::new()) };
+            let rs = &states[r];
             let mut out = Vec::new();
             for (j, e) in cat.iter().enumerate() {
                 let Some(steps) = e.probe_steps(&sims[r]) else { continue };

@@ -228,7 +228,9 @@ pub trait Effect: Sync {
     /// running) are fitted on a closed-loop signature instead: per
     /// parameter, the change of the compared channels when the run is
     /// replayed with the parameter moved by this step from the replay's
-    /// value (`sim.effects`). `None` (the default): the analytic [`Effect::signature`].
+    /// value (`sim.effects`), for the selection. Such an effect is refined
+    /// by its [`Effect::grid`] search, not re-linearised. `None` (the
+    /// default): the analytic [`Effect::signature`].
     fn probe_steps(&self, _sim: &Sim) -> Option<Vec<f64>> {
         None
     }
