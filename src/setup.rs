@@ -42,7 +42,7 @@ impl Vehicle {
             file: &self.file,
             calibration,
             actuators: &self.actuators,
-            architecture: self.spec.architecture,
+            architecture: self.spec.architecture(),
         }
     }
 

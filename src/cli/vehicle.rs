@@ -117,7 +117,11 @@ fn check(path: &Path, strategy: Option<&Path>, dt: f64) -> miette::Result<ExitCo
 fn summary(v: &VehicleSpec) -> String {
     let mut s = format!(
         "{}: {} ({}), curb {} kg, WLTP test mass {} kg",
-        v.name, v.description, v.architecture, v.body.curb_mass_kg, v.road_load.wltp.test_mass_kg
+        v.name,
+        v.description,
+        v.architecture(),
+        v.body.curb_mass_kg,
+        v.road_load.wltp.test_mass_kg
     );
     if let Some(e) = &v.engine {
         let t_max = e.full_load.torque_nm.iter().copied().fold(0.0, f64::max);

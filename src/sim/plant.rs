@@ -283,7 +283,7 @@ impl Plant {
         let (pedal_torque_nm, pedal_power_w) = pedal_map(spec, &gearbox);
         Ok(Plant {
             name: spec.name.clone(),
-            architecture: spec.architecture,
+            architecture: spec.architecture(),
             body,
             driver,
             ambient_c,
@@ -291,7 +291,7 @@ impl Plant {
             p0,
             p2,
             p4,
-            has_engine_clutch: !matches!(spec.architecture, Architecture::Series | Architecture::PowerSplit),
+            has_engine_clutch: spec.topology().engine_clutch(),
             planetary: spec.planetary.as_ref().map(|g| Planetary {
                 sun_teeth: g.sun_teeth,
                 ring_teeth: g.ring_teeth,

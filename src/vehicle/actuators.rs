@@ -12,10 +12,7 @@ impl VehicleSpec {
         if self.engine.is_some() {
             a.extend([Actuator::EngineOn, Actuator::EngineTorque]);
             // Series and power-split powertrains have no engine clutch.
-            if !matches!(
-                self.architecture,
-                super::spec::Architecture::Series | super::spec::Architecture::PowerSplit
-            ) {
+            if self.topology().engine_clutch() {
                 a.push(Actuator::ClutchClosed);
             }
             // A crank-side machine can hold a decoupled engine's speed.

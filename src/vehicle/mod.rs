@@ -12,6 +12,7 @@ pub mod maps;
 pub mod plausible;
 pub mod ron_paths;
 pub mod spec;
+pub mod topology;
 pub mod validate;
 
 pub use load::{parse, LoadError};

@@ -7,6 +7,7 @@
 //! written as a plain struct (the loader enables RON's `implicit_some`) or `None`.
 //! Physical consistency is checked by `validate.rs`, not here.
 
+pub use super::topology::{CouplingSpec, PartSpec, TopologySpec};
 use crate::hcu::calibration::Calibration;
 pub use crate::hcu::Architecture;
 use serde::Deserialize;
@@ -17,7 +18,13 @@ pub struct VehicleSpec {
     pub name: String,
     #[serde(default)]
     pub description: String,
-    pub architecture: Architecture,
+    /// The powertrain's composition (docs/vehicle.md, section 2).
+    #[serde(default)]
+    pub topology: Option<TopologySpec>,
+    /// A name for a composition (`p2`, `power_split`, ...): a shorthand for
+    /// `topology`, or beside it a statement the checks hold it to.
+    #[serde(default)]
+    pub architecture: Option<Architecture>,
     /// Path of the default `.ems` strategy, relative to the vehicle file.
     pub strategy: String,
     #[serde(default)]

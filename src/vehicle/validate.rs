@@ -283,39 +283,7 @@ fn body(c: &mut Checker, b: &BodySpec) {
 }
 
 fn topology(c: &mut Checker, v: &VehicleSpec) {
-    use Architecture::*;
-    let a = v.architecture;
-    let need = |c: &mut Checker, present: bool, field: &str, want: bool| {
-        if present != want {
-            let m = if want {
-                format!("architecture `{}` needs `{field}`", a.name())
-            } else {
-                format!("architecture `{}` has no `{field}`: remove it or set None", a.name())
-            };
-            c.err(
-                if present {
-                    field.to_string()
-                } else {
-                    "architecture".to_string()
-                },
-                m,
-            );
-        }
-    };
-    let (eng, p0, p2, p4, bat) = match a {
-        P0 => (true, true, false, false, true),
-        P2 => (true, false, true, false, true),
-        P0p2 => (true, true, true, false, true),
-        P2p4 => (true, false, true, true, true),
-        Series | PowerSplit => (true, true, true, false, true),
-        Bev => (false, false, true, false, true),
-        Conventional => (true, false, false, false, false),
-    };
-    need(c, v.engine.is_some(), "engine", eng);
-    need(c, v.p0.is_some(), "p0", p0);
-    need(c, v.p2.is_some(), "p2", p2);
-    need(c, v.p4.is_some(), "p4", p4);
-    need(c, v.planetary.is_some(), "planetary", a == PowerSplit);
+    c.out.extend(super::topology::check(v));
     if let Some(g) = &v.planetary {
         for (f, z) in [
             ("planetary.sun_teeth", g.sun_teeth),
@@ -329,14 +297,14 @@ fn topology(c: &mut Checker, v: &VehicleSpec) {
             c.err("planetary.ring_teeth", "a ring has more teeth than its sun");
         }
     }
-    if a == PowerSplit {
+    let t = v.topology();
+    if t.p0 == Some(super::topology::P0Seat::Sun) {
         if let Some(p0) = &v.p0 {
             if p0.belt_ratio != 1.0 {
                 c.err("p0.belt_ratio", "MG1 sits on the sun of a power split: write 1.0");
             }
         }
     }
-    need(c, v.battery.is_some(), "battery", bat);
     if v.p4.is_some() && v.body.drive == Drive::Awd {
         c.err(
             "body.drive",
@@ -347,21 +315,23 @@ fn topology(c: &mut Checker, v: &VehicleSpec) {
         match e.start.starter {
             StarterSpec::P0 if v.p0.is_none() => c.err("engine.start.starter", "starter `p0` needs a `p0` machine"),
             StarterSpec::P2 if v.p2.is_none() => c.err("engine.start.starter", "starter `p2` needs a `p2` machine"),
+            StarterSpec::P2 if !t.engine_clutch() => c.err(
+                "engine.start.starter",
+                "starter `p2` needs a clutch from the crank to the gearbox input",
+            ),
             _ => {}
         }
     }
-    if matches!(a, Bev | Series | PowerSplit)
-        && v.transmission.kind != GearboxKindSpec::SingleSpeed
-        && v.transmission.gear_ratios.len() != 1
+    if t.single_speed() && v.transmission.kind != GearboxKindSpec::SingleSpeed && v.transmission.gear_ratios.len() != 1
     {
         c.err(
             "transmission.kind",
             format!(
                 "a {} vehicle here drives through a single-speed reduction",
-                match a {
-                    Bev => "battery-electric",
-                    Series => "series",
-                    _ => "power-split",
+                match t.coupling {
+                    super::topology::CouplingSpec::Planetary => "power-split",
+                    _ if t.engine => "series",
+                    _ => "battery-electric",
                 }
             ),
         );

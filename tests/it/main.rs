@@ -38,6 +38,7 @@ mod python_package;
 mod robustness;
 pub mod schema;
 mod sim_battery;
+mod sim_compositions;
 mod sim_cycles;
 mod sim_determinism;
 mod sim_dt;

@@ -326,6 +326,93 @@ fn bundled_src(stem: &str) -> String {
     std::fs::read_to_string(path(stem)).unwrap()
 }
 
+/// The composition's checks point at the seat or section at fault: a part on
+/// a seat it cannot sit on, a part placed twice, a part without its section
+/// and a section without a seat, an engine that drives nothing, a coupling
+/// with nothing to couple, an `architecture` beside the topology that names
+/// another one, and no composition at all.
+#[test]
+fn composition_errors_point_at_the_seat() {
+    let v3 = bundled_src("v3_p2_phev");
+    let seat = "topology: (crank: [engine], engine_to_gearbox: clutch, gearbox_input: [p2]),";
+    assert!(v3.contains(seat));
+    let with = |t: &str| v3.replace(seat, t);
+    rejects(
+        &with("topology: (crank: [engine, p2], engine_to_gearbox: clutch),"),
+        "topology.crank[1]",
+        "`p2` is on the gearbox input",
+    );
+    rejects(
+        &with("topology: (crank: [engine], engine_to_gearbox: clutch, gearbox_input: [p2, p2]),"),
+        "topology.gearbox_input[1]",
+        "already placed at `topology.gearbox_input[0]`",
+    );
+    rejects(
+        &with("topology: (crank: [engine], engine_to_gearbox: clutch, gearbox_input: [p2], other_axle: [p4]),"),
+        "topology.other_axle[0]",
+        "has no `p4` section",
+    );
+    rejects(
+        &with("topology: (crank: [engine], engine_to_gearbox: clutch),"),
+        "p2",
+        "not in the powertrain",
+    );
+    rejects(
+        &with("topology: (crank: [engine], engine_to_gearbox: none, gearbox_input: [p2]),"),
+        "topology.crank",
+        "drives nothing",
+    );
+    rejects(
+        &with("topology: (crank: [engine], engine_to_gearbox: motor, gearbox_input: [p2]),"),
+        "topology.engine_to_gearbox",
+        "clutch",
+    );
+    rejects(
+        &with(&format!("{seat}\n    architecture: p0p2,")),
+        "architecture",
+        "which is `p2`",
+    );
+    rejects(&with(""), "topology", "missing");
+    let bev = bundled_src("bev_compact");
+    rejects(
+        &bev.replace("engine_to_gearbox: none", "engine_to_gearbox: clutch"),
+        "topology.engine_to_gearbox",
+        "no `engine` on the crank",
+    );
+    rejects(
+        &bev.replace(
+            "topology: (engine_to_gearbox: none, gearbox_input: [p2]),",
+            "topology: (engine_to_gearbox: none),",
+        ),
+        "topology.gearbox_input",
+        "nothing drives the gearbox's axle",
+    );
+}
+
+/// `architecture` alone is a shorthand for the topology it names: the same
+/// plant, the same run to the bit.
+#[test]
+fn an_architecture_name_is_its_topology() {
+    use emsc::sim::{simulate, Plant, PlantOptions, SimOptions};
+    for stem in ["v3_p2_phev", "prius_c_split", "series_rex", "bev_compact", "v1_p0_mhev"] {
+        let src = bundled_src(stem);
+        let line = src.lines().find(|l| l.trim_start().starts_with("topology:")).unwrap();
+        let spec = emsc::vehicle::parse("a.ron", &src).unwrap();
+        let short = src.replace(line, &format!("    architecture: {},", spec.architecture()));
+        let spec2 = emsc::vehicle::parse("b.ron", &short).unwrap();
+        assert_eq!(spec.topology(), spec2.topology(), "{stem}");
+        let c = emsc::cycle::bundled("nedc").unwrap().resample(1.0).unwrap();
+        let run = |s: &emsc::vehicle::VehicleSpec| {
+            let p = Plant::from_spec(s, &PlantOptions::default()).unwrap();
+            let mut ctrl = crate::common::test_controller::TestController::for_plant(&p);
+            simulate(&p, &c, &mut ctrl, &SimOptions::default()).summary
+        };
+        let (a, b) = (run(&spec), run(&spec2));
+        assert_eq!(a.fuel_g.to_bits(), b.fuel_g.to_bits(), "{stem}");
+        assert_eq!(a.soc_end_pct.to_bits(), b.soc_end_pct.to_bits(), "{stem}");
+    }
+}
+
 /// The new topologies' own checks point at the field: a gear set that is no
 /// gear set, a power split without one, a MG1 off the sun, an e-axle on an
 /// AWD car, an e-axle reduction that loses more than it has.
@@ -344,8 +431,8 @@ fn topology_errors_point_at_the_field() {
     );
     rejects(
         &split.replace("    planetary: (sun_teeth: 30.0, ring_teeth: 78.0),\n", ""),
-        "architecture",
-        "needs `planetary`",
+        "topology.engine_to_gearbox",
+        "needs a `planetary` section",
     );
     rejects(
         &split.replace("        belt_ratio: 1.0,", "        belt_ratio: 2.0,"),
@@ -372,7 +459,7 @@ fn topology_errors_point_at_the_field() {
             "    p0: None,\n    planetary: (sun_teeth: 30.0, ring_teeth: 78.0),",
         ),
         "planetary",
-        "has no `planetary`",
+        "used only by `engine_to_gearbox: planetary`",
     );
     rejects(
         &bundled_src("series_rex").replace("kind: single_speed,\n        gear_ratios: [9.665],\n        gear_efficiency: [0.98],", "kind: dct,\n        gear_ratios: [9.665, 5.0],\n        gear_efficiency: [0.98, 0.98],\n        shift_rule: (pedal: [0.0, 1.0], upshift_rpm: [2000.0, 4000.0], downshift_rpm: [1000.0, 2000.0], min_time_in_gear_s: 1.0),"),

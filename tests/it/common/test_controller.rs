@@ -148,7 +148,7 @@ impl Controller for TestController {
                     Mode::EngineOnly
                 };
             }
-            Architecture::PowerSplit => {
+            Architecture::PowerSplit | Architecture::PowerSplitP4 => {
                 let p = i.wheel_power_req_w;
                 if (p > 8e3 || i.soc < 0.45) && !standstill {
                     self.hybrid = true;
@@ -170,7 +170,7 @@ impl Controller for TestController {
                 o.p2_torque_req_nm = t_in - t_e * self.cfg.ring_share;
                 o.mode = genset_mode(standstill, req, self.hybrid);
             }
-            Architecture::Series => {
+            Architecture::Series | Architecture::SeriesP4 => {
                 o.p2_torque_req_nm = t_in;
                 if i.soc < 0.30 {
                     self.hybrid = true;
@@ -182,7 +182,7 @@ impl Controller for TestController {
                 o.engine_torque_req_nm = 0.7 * i.engine_torque_max_nm;
                 o.mode = genset_mode(standstill, req, self.hybrid);
             }
-            Architecture::Bev => {
+            Architecture::Bev | Architecture::BevP4 => {
                 o.p2_torque_req_nm = t_in;
                 o.mode = if standstill {
                     Mode::Standstill
@@ -192,7 +192,7 @@ impl Controller for TestController {
                     Mode::Ev
                 };
             }
-            Architecture::P0 => {
+            Architecture::P0 | Architecture::P0p4 => {
                 let belt = self.cfg.belt_ratio;
                 o.engine_on_req = true;
                 o.clutch_closed_req = true;
@@ -226,7 +226,7 @@ impl Controller for TestController {
                     };
                 }
             }
-            Architecture::P2 | Architecture::P0p2 | Architecture::P2p4 => {
+            Architecture::P2 | Architecture::P4 | Architecture::P0p2 | Architecture::P2p4 | Architecture::P0p2p4 => {
                 let c = &self.cfg;
                 let p_req = i.wheel_power_req_w;
                 let want_on = p_req > c.p_on_w || i.v_mps > c.v_on_mps || i.soc < c.soc_low || i.kickdown;

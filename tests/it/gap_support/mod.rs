@@ -34,7 +34,7 @@ pub fn factory_dt(stem: &str, spec: &VehicleSpec, dt: f64) -> impl Fn() -> Box<d
         file: &vfile,
         calibration: &spec.calibration,
         actuators: &acts,
-        architecture: spec.architecture,
+        architecture: spec.architecture(),
     };
     let c = emsc::compile(&emsc::CompileInput::new(&sfile, Some(ctx), dt)).unwrap_or_else(|d| panic!("{d:?}"));
     let chunk = c.chunk.clone();

@@ -1,0 +1,130 @@
+//! Every composition the topology admits runs through the one plant: for each
+//! of the fourteen architectures a vehicle is composed from bundled parts
+//! (an e-axle added to a series, a power split or a BEV, a P0 added to a
+//! P2+P4, the gearbox machine taken out of one), checked clean, randomised
+//! within physical ranges and run over WLTC with the test controller. The
+//! traces stay finite, the energy audit closes within 0.5 %, the SOC stays
+//! within [0, 100] % and the car drives the cycle's distance within 2 %.
+
+use crate::common;
+use emsc::hcu::Architecture;
+use emsc::sim::{simulate, Plant, PlantOptions, SimOptions};
+use emsc::vehicle::spec::{StarterSpec, VehicleSpec};
+use emsc::vehicle::topology::{Topology, TopologySpec};
+use proptest::prelude::*;
+
+/// A vehicle of architecture `a` from bundled parts.
+fn compose(a: Architecture) -> VehicleSpec {
+    let t = Topology::of_architecture(a);
+    let mut s = match (t.coupling, t.engine) {
+        (emsc::vehicle::spec::CouplingSpec::Planetary, _) => common::spec("prius_c_split"),
+        (emsc::vehicle::spec::CouplingSpec::None, true) => common::spec("series_rex"),
+        (emsc::vehicle::spec::CouplingSpec::None, false) => common::spec("bev_compact"),
+        _ => common::spec("p2p4_phev"),
+    };
+    let donor_p4 = common::spec("p2p4_phev").p4;
+    if t.p4 {
+        s.p4 = donor_p4;
+        if s.body.drive == emsc::vehicle::spec::Drive::Awd {
+            s.body.drive = emsc::vehicle::spec::Drive::Fwd;
+        }
+    } else {
+        s.p4 = None;
+    }
+    if t.engine_clutch() {
+        s.p0 = if t.p0.is_some() {
+            common::spec("v2_p0p2_phev").p0
+        } else {
+            None
+        };
+        if !t.p2 {
+            s.p2 = None;
+        }
+        if let Some(e) = &mut s.engine {
+            e.start.starter = if t.p2 {
+                StarterSpec::P2
+            } else if t.p0.is_some() {
+                StarterSpec::P0
+            } else {
+                StarterSpec::Starter12v
+            };
+        }
+        if !t.has_machine() {
+            return common::spec("conv_gasoline");
+        }
+    }
+    // The rated figures of the donors' generated maps do not fit the new mix.
+    s.generate = None;
+    s.topology = Some(TopologySpec::of(&t));
+    s.architecture = None;
+    s
+}
+
+fn scale_curve(c: &mut emsc::vehicle::spec::TorqueCurve, k: f64) {
+    for t in &mut c.torque_nm {
+        *t *= k;
+    }
+}
+
+#[test]
+fn every_architecture_composes_into_a_valid_vehicle() {
+    for a in Architecture::ALL {
+        let s = compose(a);
+        let issues = emsc::vehicle::validate::validate(&s);
+        assert!(issues.is_empty(), "{a}: {issues:?}");
+        assert_eq!(s.architecture(), a);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 42, ..ProptestConfig::default() })]
+    #[test]
+    fn every_composition_runs_finite_and_closes_its_audit(
+        which in 0usize..Architecture::ALL.len(),
+        mass in 0.8f64..1.4,
+        cap in 0.5f64..3.0,
+        motor in 0.5f64..2.0,
+        p4_ratio in 0.7f64..1.4,
+        soc in 0.1f64..0.95,
+        grade in -0.04f64..0.04,
+    ) {
+        let a = Architecture::ALL[which];
+        let mut s = compose(a);
+        for rl in [&mut s.road_load.nedc, &mut s.road_load.wltp] {
+            rl.test_mass_kg *= mass;
+        }
+        s.body.curb_mass_kg *= mass.min(1.0);
+        if let Some(b) = &mut s.battery {
+            b.cell_capacity_ah *= cap;
+        }
+        for m in [s.p2.as_mut(), s.p4.as_mut().map(|p| &mut p.machine)].into_iter().flatten() {
+            for c in [&mut m.peak_torque, &mut m.cont_torque] { scale_curve(c, motor); }
+            if let Some(c) = &mut m.peak_gen_torque { scale_curve(c, motor); }
+            if let Some(c) = &mut m.cont_gen_torque { scale_curve(c, motor); }
+        }
+        if let Some(p4) = &mut s.p4 {
+            p4.ratio *= p4_ratio;
+        }
+        let issues = emsc::vehicle::validate::validate(&s);
+        prop_assert!(issues.is_empty(), "{a}: {issues:?}");
+        let p = Plant::from_spec(&s, &PlantOptions { soc0: Some(soc), ..Default::default() }).unwrap();
+        let mut c = emsc::cycle::bundled("wltc3b").unwrap();
+        for g in &mut c.grade_rad { *g = grade; }
+        let c = c.resample(0.5).unwrap();
+        let mut ctrl = common::test_controller::TestController::for_plant(&p);
+        let r = simulate(&p, &c, &mut ctrl, &SimOptions::default());
+        if let Some((k, name)) = r.trace.first_non_finite() {
+            prop_assert!(false, "{a}: non-finite `{name}` at step {k}");
+        }
+        let audit = r.summary.energy_audit.residual_rel;
+        prop_assert!(audit < 0.005, "{a}: audit residual {audit:e}");
+        let (d, d0) = (r.summary.distance_km, r.summary.target_distance_km);
+        prop_assert!((d / d0 - 1.0).abs() < 0.02, "{a}: drove {d:.2} of {d0:.2} km");
+        if s.battery.is_some() {
+            let soc = r.trace.by_name("soc_true_pct").unwrap();
+            let lo = soc.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = soc.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            prop_assert!((0.0..=100.0).contains(&lo) && (0.0..=100.0).contains(&hi), "{a}: SOC {lo}..{hi} %");
+        }
+    }
+}
