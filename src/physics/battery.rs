@@ -105,6 +105,11 @@ pub struct BatteryState {
 pub struct PowerLimits {
     pub discharge_w: f64,
     pub charge_w: f64,
+    /// Discharge for an engine start: as `discharge_w` but for the SOC
+    /// window's floor. A pack keeps a reserve below its usable window for
+    /// cranking, so an engine whose only starter is on the HV battery can
+    /// start at the bottom of the window (it would never start again there).
+    pub crank_discharge_w: f64,
 }
 
 /// What a step needs from the OCV and resistance maps at the state of the
@@ -292,8 +297,10 @@ impl Battery {
         let i_soc = ((st.soc - self.soc_min) * self.capacity_as / dt_s).max(0.0);
         let i_volt = ((ocv - self.u_min_v) / r_d).max(0.0);
         // P(i) = (OCV − iR)·i peaks at OCV/2R; more current gives less power.
-        let i_d = i_cur.min(i_soc).min(i_volt).min(ocv / (2.0 * r_d));
-        let p_d = ((ocv - i_d * r_d) * i_d).max(0.0).min(self.p_dis_cap_w);
+        let i_crank = i_cur.min(i_volt).min(ocv / (2.0 * r_d));
+        let i_d = i_crank.min(i_soc);
+        let p_of = |i: f64| ((ocv - i * r_d) * i).max(0.0).min(self.p_dis_cap_w);
+        let p_d = p_of(i_d);
         // Charge.
         let r_c = lk.r_chg_ohm;
         let i_cur = if peak_ok { lim.charge_peak_a } else { lim.charge_cont_a };
@@ -304,6 +311,7 @@ impl Battery {
         PowerLimits {
             discharge_w: p_d,
             charge_w: p_c,
+            crank_discharge_w: p_of(i_crank),
         }
     }
 

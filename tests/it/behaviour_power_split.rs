@@ -85,6 +85,33 @@ fn willis_holds_every_step_and_the_energy_balance_closes() {
 
 /// Warm, at low power, the car drives on MG2 alone; a strategy that ignores
 /// the power threshold runs the engine instead.
+/// From the bottom of its SOC window the car still starts its engine (MG1
+/// cranks it on the pack's reserve below the window) and drives WLTC,
+/// charging back into the window.
+#[test]
+fn from_the_floor_of_its_window_it_starts_and_drives() {
+    let r = run_vm(
+        STEM,
+        None,
+        &emsc::cycle::bundled("wltc3b").unwrap(),
+        &RunOpts {
+            soc0: Some(0.0),
+            ..Default::default()
+        },
+    );
+    let s = &r.summary;
+    println!(
+        "from the floor: {:.2} of {:.2} km, {} starts, SOC {:.1} → {:.1} %",
+        s.distance_km, s.target_distance_km, s.engine_starts, s.soc_true_start_pct, s.soc_true_end_pct
+    );
+    assert!((s.distance_km / s.target_distance_km - 1.0).abs() < 0.01);
+    assert!(s.engine_starts >= 1 && s.soc_true_end_pct > s.soc_true_start_pct + 5.0);
+    // The reserve serves starts only: the SOC dips below the floor by no more than a few starts' charge.
+    let soc = r.trace.column(col::SOC_TRUE_PCT);
+    let lowest = soc.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(lowest > s.soc_true_start_pct - 0.5, "lowest SOC {lowest} %");
+}
+
 #[test]
 fn warm_and_at_low_power_the_engine_is_off() {
     let check = |s: Option<&SourceFile>| -> Result<String, String> {

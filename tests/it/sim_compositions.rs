@@ -2,7 +2,7 @@
 //! of the fourteen architectures a vehicle is composed from bundled parts
 //! (an e-axle added to a series, a power split or a BEV, a P0 added to a
 //! P2+P4, the gearbox machine taken out of one), checked clean, randomised
-//! within physical ranges and run over WLTC with the test controller. The
+//! within physical ranges and run over WLTC or NEDC with the test controller. The
 //! traces stay finite, the energy audit closes within 0.5 %, the SOC stays
 //! within [0, 100] % and the car drives the cycle's distance within 2 %.
 
@@ -87,6 +87,7 @@ proptest! {
         p4_ratio in 0.7f64..1.4,
         soc in 0.1f64..0.95,
         grade in -0.04f64..0.04,
+        cycle in prop::sample::select(vec!["wltc3b", "nedc"]),
     ) {
         let a = Architecture::ALL[which];
         let mut s = compose(a);
@@ -108,23 +109,66 @@ proptest! {
         let issues = emsc::vehicle::validate::validate(&s);
         prop_assert!(issues.is_empty(), "{a}: {issues:?}");
         let p = Plant::from_spec(&s, &PlantOptions { soc0: Some(soc), ..Default::default() }).unwrap();
-        let mut c = emsc::cycle::bundled("wltc3b").unwrap();
+        let mut c = emsc::cycle::bundled(cycle).unwrap();
         for g in &mut c.grade_rad { *g = grade; }
         let c = c.resample(0.5).unwrap();
         let mut ctrl = common::test_controller::TestController::for_plant(&p);
         let r = simulate(&p, &c, &mut ctrl, &SimOptions::default());
         if let Some((k, name)) = r.trace.first_non_finite() {
-            prop_assert!(false, "{a}: non-finite `{name}` at step {k}");
+            prop_assert!(false, "{a} on {cycle}: non-finite `{name}` at step {k}");
         }
         let audit = r.summary.energy_audit.residual_rel;
-        prop_assert!(audit < 0.005, "{a}: audit residual {audit:e}");
+        prop_assert!(audit < 0.005, "{a} on {cycle}: audit residual {audit:e}");
         let (d, d0) = (r.summary.distance_km, r.summary.target_distance_km);
-        prop_assert!((d / d0 - 1.0).abs() < 0.02, "{a}: drove {d:.2} of {d0:.2} km");
+        prop_assert!((d / d0 - 1.0).abs() < 0.02, "{a} on {cycle}: drove {d:.2} of {d0:.2} km");
         if s.battery.is_some() {
             let soc = r.trace.by_name("soc_true_pct").unwrap();
             let lo = soc.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = soc.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             prop_assert!((0.0..=100.0).contains(&lo) && (0.0..=100.0).contains(&hi), "{a}: SOC {lo}..{hi} %");
+        }
+    }
+}
+
+/// A seat list of up to three parts, some of them no part at all.
+fn seat() -> impl Strategy<Value = Vec<&'static str>> {
+    prop::collection::vec(prop::sample::select(vec!["engine", "p0", "p2", "p4", "p3"]), 0..3)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    /// Any topology written into a vehicle file is either a valid composition
+    /// (named, and it builds a plant) or rejected with the file, a line and
+    /// column, and the field; never a panic.
+    #[test]
+    fn any_topology_is_named_or_rejected_at_its_field(
+        crank in seat(),
+        sun in seat(),
+        input in seat(),
+        axle in seat(),
+        coupling in prop::sample::select(vec!["clutch", "planetary", "none", "k1"]),
+        donor in prop::sample::select(vec!["p2p4_phev", "v2_p0p2_phev", "prius_c_split", "bev_compact", "series_rex"]),
+    ) {
+        let src = std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("vehicles/{donor}.ron")),
+        ).unwrap();
+        let line = src.lines().find(|l| l.trim_start().starts_with("topology:")).unwrap();
+        let t = format!(
+            "    topology: (crank: [{}], engine_to_gearbox: {coupling}, sun: [{}], gearbox_input: [{}], other_axle: [{}]),",
+            crank.join(", "), sun.join(", "), input.join(", "), axle.join(", ")
+        );
+        match emsc::vehicle::parse("vehicles/x.ron", &src.replace(line, &t)) {
+            Ok(spec) => {
+                prop_assert!(spec.topology().architecture().is_some(), "{t}: accepted without a name");
+                prop_assert!(Plant::from_spec(&spec, &PlantOptions::default()).is_ok(), "{t}");
+            }
+            Err(e) => {
+                let m = e.to_string();
+                let loc: Vec<&str> = m.splitn(4, ':').collect();
+                prop_assert!(loc.len() == 4 && loc[0] == "vehicles/x.ron", "{t}: {m}");
+                prop_assert!(loc[1].parse::<usize>().is_ok() && loc[2].parse::<usize>().is_ok(), "{t}: {m}");
+                prop_assert!(!e.fields().is_empty(), "{t}: {m}");
+            }
         }
     }
 }

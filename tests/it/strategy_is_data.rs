@@ -69,7 +69,15 @@ fn v2_higher_ev_only_speed_keeps_the_engine_off_longer() {
         below(&base),
         below(&alt)
     );
-    assert!(below(&base) > 0 && below(&alt) < below(&base) / 2);
+    // Both follow the cycle: at this SOC the engine must still start when the
+    // strategy asks (until the crank could draw on the reserve below the
+    // window, the 60 km/h run stalled at the floor after 4 km and "passed"
+    // with no engine at all).
+    for r in [&base, &alt] {
+        let s = &r.summary;
+        assert!((s.distance_km / s.target_distance_km - 1.0).abs() < 0.02, "{s:?}");
+    }
+    assert!(below(&base) > 0 && (below(&alt) as f64) < 0.75 * below(&base) as f64);
 }
 
 #[test]

@@ -97,39 +97,46 @@ impl Plant {
         if self.battery.is_none() {
             return false;
         }
-        let (avail_dis, avail_chg) = if p_hv_extra != 0.0 {
+        // A crank may draw on the reserve below the SOC window (`crank_discharge_w`).
+        let dis_w = if x.act.crank {
+            blim.crank_discharge_w
+        } else {
+            blim.discharge_w
+        };
+        let (mut avail_dis, avail_chg) = if p_hv_extra != 0.0 {
             (
-                (blim.discharge_w - p_dcdc_in - p_hv_extra).max(0.0),
+                (dis_w - p_dcdc_in - p_hv_extra).max(0.0),
                 blim.charge_w + p_dcdc_in + p_hv_extra,
             )
         } else {
-            ((blim.discharge_w - p_dcdc_in).max(0.0), blim.charge_w + p_dcdc_in)
+            ((dis_w - p_dcdc_in).max(0.0), blim.charge_w + p_dcdc_in)
         };
         let mut limited = false;
         let w = (x.ev.w_p0, x.ev.w_p2, x.ev.w_p4);
         if x.ev.p_motors() > avail_dis {
             let mut base = x.act;
-            let probe = |base: &Act, s: f64| {
+            let probe = |base: &Act, s: f64, avail: f64| {
                 let ev = self.evaluate(pre, ctx, &scaled(base, s, 1.0, w));
                 Probe {
                     s,
-                    g: ev.p_motors() - avail_dis,
+                    g: ev.p_motors() - avail,
                     ev,
                 }
             };
-            let mut lo = probe(&base, 0.0);
+            let mut lo = probe(&base, 0.0, avail_dis);
             let mut hi_g = x.ev.p_motors() - avail_dis;
             if lo.g > 0.0 && x.act.crank {
                 // Not even the start fits: postpone the crank.
                 x.act.crank = false;
                 base = x.act;
-                lo = probe(&base, 0.0);
-                hi_g = probe(&base, 1.0).g;
+                avail_dis = (blim.discharge_w - p_dcdc_in - p_hv_extra).max(0.0);
+                lo = probe(&base, 0.0, avail_dis);
+                hi_g = probe(&base, 1.0, avail_dis).g;
             }
             let p = if hi_g <= 0.0 {
-                probe(&base, 1.0)
+                probe(&base, 1.0, avail_dis)
             } else {
-                largest_feasible(lo, hi_g, |s| probe(&base, s))
+                largest_feasible(lo, hi_g, |s| probe(&base, s, avail_dis))
             };
             x.act = scaled(&base, p.s, 1.0, w);
             x.ev = p.ev;

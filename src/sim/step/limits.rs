@@ -64,6 +64,7 @@ impl Plant {
             _ => PowerLimits {
                 discharge_w: 0.0,
                 charge_w: 0.0,
+                crank_discharge_w: 0.0,
             },
         };
         Limits {
