@@ -123,6 +123,7 @@ fn summary(v: &VehicleSpec) -> String {
         v.body.curb_mass_kg,
         v.road_load.wltp.test_mass_kg
     );
+    s += &format!("\n  topology: {}", v.topology().describe());
     if let Some(e) = &v.engine {
         let t_max = e.full_load.torque_nm.iter().copied().fold(0.0, f64::max);
         let p_max = e

@@ -187,6 +187,32 @@ impl Topology {
     pub fn has_machine(&self) -> bool {
         self.p0.is_some() || self.p2 || self.p4
     }
+
+    /// One line of what sits where (`emsc vehicle check`).
+    pub fn describe(&self) -> String {
+        let ts = TopologySpec::of(self);
+        let list = |v: &[PartSpec]| v.iter().map(|p| p.name()).collect::<Vec<_>>().join(", ");
+        let mut s = if ts.crank.is_empty() {
+            "no crank".to_string()
+        } else {
+            format!("crank [{}]", list(&ts.crank))
+        };
+        s += match self.coupling {
+            CouplingSpec::Clutch => ", clutch to the gearbox",
+            CouplingSpec::Planetary => ", planetary to the gearbox",
+            CouplingSpec::None => ", no path to the gearbox",
+        };
+        for (seat, v) in [
+            ("sun", &ts.sun),
+            ("gearbox input", &ts.gearbox_input),
+            ("other axle", &ts.other_axle),
+        ] {
+            if !v.is_empty() {
+                s += &format!(", {seat} [{}]", list(v));
+            }
+        }
+        s
+    }
 }
 
 /// The composition's checks, each at the field it is about: the parts are

@@ -6,6 +6,7 @@ mod common;
 mod gap_support;
 
 mod alloc;
+mod behaviour_bev_awd;
 mod behaviour_p2p4;
 mod behaviour_power_split;
 mod behaviour_series;

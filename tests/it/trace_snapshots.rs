@@ -8,7 +8,7 @@ use emsc::sim::trace::col;
 use emsc::sim::RoadLoadSet;
 use std::fmt::Write;
 
-const VEHICLES: [&str; 8] = [
+const VEHICLES: [&str; 9] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
@@ -17,6 +17,7 @@ const VEHICLES: [&str; 8] = [
     "p2p4_phev",
     "series_rex",
     "prius_c_split",
+    "bev_awd",
 ];
 
 /// Round every float of a JSON value to 3 decimals (stable snapshots).
