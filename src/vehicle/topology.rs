@@ -224,19 +224,15 @@ pub(super) fn check(v: &VehicleSpec) -> Vec<Issue> {
     let mut out = Vec::new();
     let mut err = |path: String, message: String| out.push(Issue { path, message });
     let Some(ts) = &v.topology else {
-        if v.architecture.is_none() {
-            err(
+        match v.architecture {
+            // The shorthand: the components its composition needs.
+            Some(a) => components(v, &Topology::of_architecture(a), &mut err),
+            None => err(
                 "topology".into(),
                 "missing: write the powertrain's `topology: (crank: [...], engine_to_gearbox: ..., ...)` (docs/vehicle.md, section 2)"
                     .into(),
-            );
-            return out;
+            ),
         }
-        components(
-            v,
-            &Topology::of_architecture(v.architecture.unwrap_or(Architecture::Conventional)),
-            &mut err,
-        );
         return out;
     };
     // Seats: each part where it can sit, once.
