@@ -107,7 +107,18 @@ impl TopologySpec {
         }
     }
 
-    /// The section written for a composition (`emsc vehicle` and the docs).
+    /// Each seat's field name, its parts as written, and the parts that can
+    /// sit on it.
+    pub fn seats(&self) -> [(&'static str, &[PartSpec], &'static [PartSpec]); 4] {
+        [
+            ("crank", &self.crank, &[PartSpec::Engine, PartSpec::P0]),
+            ("sun", &self.sun, &[PartSpec::P0]),
+            ("gearbox_input", &self.gearbox_input, &[PartSpec::P2]),
+            ("other_axle", &self.other_axle, &[PartSpec::P4]),
+        ]
+    }
+
+    /// The section written for a composition (`describe` and the tests).
     pub fn of(t: &Topology) -> TopologySpec {
         let mut crank = Vec::new();
         if t.engine {
@@ -202,13 +213,10 @@ impl Topology {
             CouplingSpec::Planetary => ", planetary to the gearbox",
             CouplingSpec::None => ", no path to the gearbox",
         };
-        for (seat, v) in [
-            ("sun", &ts.sun),
-            ("gearbox input", &ts.gearbox_input),
-            ("other axle", &ts.other_axle),
-        ] {
-            if !v.is_empty() {
-                s += &format!(", {seat} [{}]", list(v));
+        // The seats after the crank.
+        for (seat, parts, _) in ts.seats().into_iter().skip(1) {
+            if !parts.is_empty() {
+                s += &format!(", {} [{}]", seat.replace('_', " "), list(parts));
             }
         }
         s
@@ -236,14 +244,8 @@ pub(super) fn check(v: &VehicleSpec) -> Vec<Issue> {
         return out;
     };
     // Seats: each part where it can sit, once.
-    let seats: [(&str, &[PartSpec], &[PartSpec]); 4] = [
-        ("crank", &ts.crank, &[PartSpec::Engine, PartSpec::P0]),
-        ("sun", &ts.sun, &[PartSpec::P0]),
-        ("gearbox_input", &ts.gearbox_input, &[PartSpec::P2]),
-        ("other_axle", &ts.other_axle, &[PartSpec::P4]),
-    ];
     let mut seen: Vec<(PartSpec, String)> = Vec::new();
-    for (seat, parts, allowed) in seats {
+    for (seat, parts, allowed) in ts.seats() {
         for (i, p) in parts.iter().enumerate() {
             let path = format!("topology.{seat}[{i}]");
             if let Some((_, first)) = seen.iter().find(|(q, _)| q == p) {
@@ -415,12 +417,7 @@ fn seat_path(v: &VehicleSpec, p: PartSpec) -> String {
     let Some(ts) = &v.topology else {
         return "topology".into();
     };
-    for (seat, parts) in [
-        ("crank", &ts.crank),
-        ("sun", &ts.sun),
-        ("gearbox_input", &ts.gearbox_input),
-        ("other_axle", &ts.other_axle),
-    ] {
+    for (seat, parts, _) in ts.seats() {
         if let Some(i) = parts.iter().position(|q| *q == p) {
             return format!("topology.{seat}[{i}]");
         }

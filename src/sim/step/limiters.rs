@@ -103,14 +103,10 @@ impl Plant {
         } else {
             blim.discharge_w
         };
-        let (mut avail_dis, avail_chg) = if p_hv_extra != 0.0 {
-            (
-                (dis_w - p_dcdc_in - p_hv_extra).max(0.0),
-                blim.charge_w + p_dcdc_in + p_hv_extra,
-            )
-        } else {
-            ((dis_w - p_dcdc_in).max(0.0), blim.charge_w + p_dcdc_in)
-        };
+        // What the machines may draw after the DC/DC and the extra HV loads.
+        let avail_dis_of = |d: f64| (d - p_dcdc_in - p_hv_extra).max(0.0);
+        let mut avail_dis = avail_dis_of(dis_w);
+        let avail_chg = blim.charge_w + p_dcdc_in + p_hv_extra;
         let mut limited = false;
         let w = (x.ev.w_p0, x.ev.w_p2, x.ev.w_p4);
         if x.ev.p_motors() > avail_dis {
@@ -129,7 +125,7 @@ impl Plant {
                 // Not even the start fits: postpone the crank.
                 x.act.crank = false;
                 base = x.act;
-                avail_dis = (blim.discharge_w - p_dcdc_in - p_hv_extra).max(0.0);
+                avail_dis = avail_dis_of(blim.discharge_w);
                 lo = probe(&base, 0.0, avail_dis);
                 hi_g = probe(&base, 1.0, avail_dis).g;
             }
