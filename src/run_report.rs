@@ -16,6 +16,7 @@ const BLUE: RGBColor = RGBColor(31, 119, 180);
 const RED: RGBColor = RGBColor(214, 39, 40);
 const GREEN: RGBColor = RGBColor(44, 160, 44);
 const GREY: RGBColor = RGBColor(127, 127, 127);
+const PURPLE: RGBColor = RGBColor(148, 103, 189);
 
 /// Lines over time (min) with a labelled value axis.
 fn chart(lines: &[Line<'_>], dt_s: f64, y_desc: &str, out: &mut String) -> Res {
@@ -170,6 +171,13 @@ fn trace_charts(out: &mut String, trace: &Trace, dt: f64, summary: Option<&Summa
             colour: BLUE,
             values: c(if p2 { col::P2_TORQUE_NM } else { col::P0_TORQUE_NM }),
         }),
+    }
+    if trace.machines.p3 {
+        torques.push(Line {
+            label: "P3 machine",
+            colour: PURPLE,
+            values: c(col::P3_TORQUE_NM),
+        });
     }
     if trace.machines.p4 {
         torques.push(Line {

@@ -160,6 +160,13 @@ fn summary(v: &VehicleSpec) -> String {
     if let Some(p2) = &v.p2 {
         s += &format!("\n  p2: {}", machine(p2));
     }
+    if let Some(p3) = &v.p3 {
+        s += &format!(
+            "\n  p3: {} (ratio {} to the gearbox output, then the final drive)",
+            machine(&p3.machine),
+            p3.ratio
+        );
+    }
     if let Some(p4) = &v.p4 {
         s += &format!(
             "\n  p4: {} (e-axle ratio {}, other axle than `{}`)",

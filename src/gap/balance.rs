@@ -69,6 +69,9 @@ fn margin(plant: &Plant, tr: &Trace, lhv_j_per_g: f64) -> Option<Margin> {
         (col::P0_TORQUE_NM, col::P0_SPEED_RPM, col::P0_ELEC_POWER_W),
         (col::P2_TORQUE_NM, col::P2_SPEED_RPM, col::P2_ELEC_POWER_W),
     ];
+    if tr.machines.p3 {
+        machines.push((col::P3_TORQUE_NM, col::P3_SPEED_RPM, col::P3_ELEC_POWER_W));
+    }
     if tr.machines.p4 {
         machines.push((col::P4_TORQUE_NM, col::P4_SPEED_RPM, col::P4_ELEC_POWER_W));
     }

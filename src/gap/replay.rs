@@ -280,12 +280,14 @@ pub fn replay(
         .collect();
     let motor_el_w: Vec<f64> = (0..n)
         .map(|k| {
-            let p = tr.column(col::P0_ELEC_POWER_W)[k] + tr.column(col::P2_ELEC_POWER_W)[k];
-            if plant.p4.is_some() {
-                p + tr.column(col::P4_ELEC_POWER_W)[k]
-            } else {
-                p
+            let mut p = tr.column(col::P0_ELEC_POWER_W)[k] + tr.column(col::P2_ELEC_POWER_W)[k];
+            if plant.p3.is_some() {
+                p += tr.column(col::P3_ELEC_POWER_W)[k];
             }
+            if plant.p4.is_some() {
+                p += tr.column(col::P4_ELEC_POWER_W)[k];
+            }
+            p
         })
         .collect();
     let eng_on = c(col::ENGINE_ON);

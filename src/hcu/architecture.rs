@@ -15,6 +15,16 @@ pub enum Architecture {
     /// P2 on the gearbox input and a P4 e-axle on the other axle.
     P2p4,
     P0p2p4,
+    /// A machine on the gearbox output (P3), behind a shifting gearbox: it
+    /// drives the wheels through the final drive alone, also during a shift.
+    P3,
+    P0p3,
+    P2p3,
+    P0p2p3,
+    P3p4,
+    P0p3p4,
+    P2p3p4,
+    P0p2p3p4,
     /// Series: engine and generator (`p0` on the crank) with no mechanical
     /// path to the wheels; a traction machine (`p2`) behind a single-speed reduction.
     Series,
@@ -32,7 +42,7 @@ pub enum Architecture {
 }
 
 impl Architecture {
-    pub const ALL: [Architecture; 14] = [
+    pub const ALL: [Architecture; 22] = [
         Architecture::P0,
         Architecture::P2,
         Architecture::P4,
@@ -40,6 +50,14 @@ impl Architecture {
         Architecture::P0p4,
         Architecture::P2p4,
         Architecture::P0p2p4,
+        Architecture::P3,
+        Architecture::P0p3,
+        Architecture::P2p3,
+        Architecture::P0p2p3,
+        Architecture::P3p4,
+        Architecture::P0p3p4,
+        Architecture::P2p3p4,
+        Architecture::P0p2p3p4,
         Architecture::Series,
         Architecture::SeriesP4,
         Architecture::PowerSplit,
@@ -59,6 +77,14 @@ impl Architecture {
             Architecture::P0p4 => "p0p4",
             Architecture::P2p4 => "p2p4",
             Architecture::P0p2p4 => "p0p2p4",
+            Architecture::P3 => "p3",
+            Architecture::P0p3 => "p0p3",
+            Architecture::P2p3 => "p2p3",
+            Architecture::P0p2p3 => "p0p2p3",
+            Architecture::P3p4 => "p3p4",
+            Architecture::P0p3p4 => "p0p3p4",
+            Architecture::P2p3p4 => "p2p3p4",
+            Architecture::P0p2p3p4 => "p0p2p3p4",
             Architecture::Series => "series",
             Architecture::SeriesP4 => "series_p4",
             Architecture::PowerSplit => "power_split",

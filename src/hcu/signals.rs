@@ -259,6 +259,12 @@ inputs! {
     p4_torque_max_nm: f64 = "trq_p4_max" [TORQUE] "P4 e-axle motoring torque limit";
     /// P4 machine generating torque limit at present speed (≤ 0), at its shaft.
     p4_torque_min_nm: f64 = "trq_p4_min" [TORQUE] "P4 e-axle generating torque limit (≤ 0)";
+    /// P3 machine shaft speed (on the gearbox output, tied to the wheels); 0 if there is none.
+    p3_speed_radps: f64 = "n_p3" [FREQUENCY] "P3 machine speed (gearbox output side)";
+    /// P3 machine motoring torque limit at present speed (≥ 0), at its shaft.
+    p3_torque_max_nm: f64 = "trq_p3_max" [TORQUE] "P3 machine motoring torque limit";
+    /// P3 machine generating torque limit at present speed (≤ 0), at its shaft.
+    p3_torque_min_nm: f64 = "trq_p3_min" [TORQUE] "P3 machine generating torque limit (≤ 0)";
     /// User-selected drive mode: 0 Hybrid, 1 EV, 2 E-Save, 3 Charge.
     user_mode: f64 = "user_mode" [NONE] "user mode: 0 Hybrid, 1 EV, 2 E-Save, 3 Charge";
     /// Ignition on. Off in a key-off window of the cycle (a soak), where the
@@ -278,6 +284,8 @@ outputs! {
     p2_torque_req_nm: f64 = "p2_trq" P2Torque [TORQUE] "P2 / traction machine torque request at its shaft";
     /// P4 e-axle machine torque request at its shaft (+ motoring, − generating).
     p4_torque_req_nm: f64 = "p4_trq" P4Torque [TORQUE] "P4 e-axle machine torque request at its shaft";
+    /// P3 machine torque request at its shaft (+ motoring, − generating).
+    p3_torque_req_nm: f64 = "p3_trq" P3Torque [TORQUE] "P3 machine (gearbox output) torque request at its shaft";
     /// Separation clutch K0 between engine and P2/gearbox closed.
     clutch_closed_req: bool = "k0_close" ClutchClosed [] "separation clutch K0 closed";
     /// Speed of a decoupled engine (clutch open, or no mechanical path to the

@@ -306,7 +306,8 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
             }
             None => (0.0, None),
         };
-        let (w_p4, p4) = match &plant.p4 {
+        // The machines tied to the wheels (P3, P4) turn with them.
+        let geared = |m: &Option<crate::sim::plant::GearedMachine>| match m {
             Some(u) => {
                 let w = w_w * u.ratio;
                 (
@@ -319,6 +320,8 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
             }
             None => (0.0, None),
         };
+        let (w_p3, p3) = geared(&plant.p3);
+        let (w_p4, p4) = geared(&plant.p4);
         let key_on = !run.key_off.iter().any(|&(x, y)| (x..y).contains(&(k as f64 * dt)));
         inputs.push(HcuInputs {
             time_s: k as f64 * dt,
@@ -354,6 +357,9 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
             p4_speed_radps: w_p4,
             p4_torque_max_nm: p4.map(|l| l.max_nm).unwrap_or(0.0),
             p4_torque_min_nm: p4.map(|l| l.min_nm).unwrap_or(0.0),
+            p3_speed_radps: w_p3,
+            p3_torque_max_nm: p3.map(|l| l.max_nm).unwrap_or(0.0),
+            p3_torque_min_nm: p3.map(|l| l.min_nm).unwrap_or(0.0),
             user_mode: 0.0,
             key_on,
         });

@@ -47,15 +47,20 @@ fn machine_power(m: Option<&Motor>, w: f64, t_req: f64, lo: f64, hi: f64) -> f64
 /// The machines' torques after the plant's regen blending: braking, they
 /// may take only the brakes' regenerative share of the request (as
 /// `Plant::blend_regen` does in closed loop).
-fn blend_regen(plant: &Plant, i: &crate::hcu::HcuInputs, o: &HcuOutputs) -> (f64, f64) {
+/// Returns the torques of P0, P2, P3 and P4.
+fn blend_regen(plant: &Plant, i: &crate::hcu::HcuInputs, o: &HcuOutputs) -> [f64; 4] {
     let (mut t_p0, mut t_p2) = (o.p0_torque_req_nm, o.p2_torque_req_nm);
+    let (mut t_p3, mut t_p4) = (o.p3_torque_req_nm, o.p4_torque_req_nm);
     let req = i.wheel_torque_req_nm;
-    if !(req < 0.0 && i.ratio_total > 0.0) {
-        return (t_p0, t_p2);
+    let past_gearbox = plant.p3.is_some() || plant.p4.is_some();
+    if !(req < 0.0 && (i.ratio_total > 0.0 || past_gearbox)) {
+        return [t_p0, t_p2, t_p3, t_p4];
     }
     let r = plant.body.wheel_radius_m;
     let w_m = if plant.p2.is_some() {
         i.p2_speed_radps
+    } else if plant.p3.is_some() {
+        i.p3_speed_radps
     } else {
         i.p0_speed_radps
     };
@@ -64,18 +69,22 @@ fn blend_regen(plant: &Plant, i: &crate::hcu::HcuInputs, o: &HcuOutputs) -> (f64
         .regen_fraction(-req / (r * plant.body.m_eq_kg), i.v_mps, w_m);
     let belt = plant.p0.as_ref().map(|u| u.belt_ratio).unwrap_or(0.0);
     let k0 = if o.clutch_closed_req { belt * i.ratio_total } else { 0.0 };
-    let neg = t_p0.min(0.0) * k0 + t_p2.min(0.0) * i.ratio_total;
+    let mut neg = t_p0.min(0.0) * k0 + t_p2.min(0.0) * i.ratio_total;
+    for (m, t) in [(&plant.p3, t_p3), (&plant.p4, t_p4)] {
+        if let Some(m) = m {
+            neg += t.min(0.0) * m.ratio;
+        }
+    }
     let allowed = share * req;
     if neg < allowed {
         let sc = if neg < 0.0 { allowed / neg } else { 0.0 };
-        if t_p0 < 0.0 {
-            t_p0 *= sc;
-        }
-        if t_p2 < 0.0 {
-            t_p2 *= sc;
+        for t in [&mut t_p0, &mut t_p2, &mut t_p3, &mut t_p4] {
+            if *t < 0.0 {
+                *t *= sc;
+            }
         }
     }
-    (t_p0, t_p2)
+    [t_p0, t_p2, t_p3, t_p4]
 }
 
 /// Replay `log` through `vm` (reset first) into `out` (cleared first).
@@ -98,7 +107,7 @@ pub fn replay(vm: &mut Vm, plant: &Plant, log: &LogRun, out: &mut Decisions) {
         vm.step(&i, &mut o);
         let on = o.engine_on_req && i.key_on;
         requested_s = if on { requested_s + log.dt_s } else { 0.0 };
-        let (t_p0, t_p2) = blend_regen(plant, &i, &o);
+        let [t_p0, t_p2, t_p3, t_p4] = blend_regen(plant, &i, &o);
         let p = machine_power(
             plant.p2.as_ref(),
             i.p2_speed_radps,
@@ -111,6 +120,18 @@ pub fn replay(vm: &mut Vm, plant: &Plant, log: &LogRun, out: &mut Decisions) {
             t_p0,
             i.p0_torque_min_nm,
             i.p0_torque_max_nm,
+        ) + machine_power(
+            plant.p3.as_ref().map(|u| &u.motor),
+            i.p3_speed_radps,
+            t_p3,
+            i.p3_torque_min_nm,
+            i.p3_torque_max_nm,
+        ) + machine_power(
+            plant.p4.as_ref().map(|u| &u.motor),
+            i.p4_speed_radps,
+            t_p4,
+            i.p4_torque_min_nm,
+            i.p4_torque_max_nm,
         );
         // What the battery lets through (the plant scales the machines to it).
         let p = if plant.battery.is_some() {

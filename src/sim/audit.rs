@@ -23,6 +23,7 @@ pub struct Flows {
     pub engine_loss_j: f64,
     pub p0_loss_j: f64,
     pub p2_loss_j: f64,
+    pub p3_loss_j: f64,
     pub p4_loss_j: f64,
     pub battery_loss_j: f64,
     pub coulombic_loss_j: f64,
@@ -48,6 +49,9 @@ pub struct Losses {
     pub engine_kj: f64,
     pub p0_motor_inverter_kj: f64,
     pub p2_motor_inverter_kj: f64,
+    /// The P3 machine and inverter; absent without one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p3_motor_inverter_kj: Option<f64>,
     /// The P4 e-axle's machine and inverter; absent without one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub p4_motor_inverter_kj: Option<f64>,
@@ -86,12 +90,14 @@ pub struct EnergyAudit {
 }
 
 impl EnergyAudit {
-    /// `p4`: the vehicle has a P4 e-axle (its loss is reported).
-    pub fn from_flows(f: &Flows, d_batt_chem_j: f64, d_b12_j: f64, d_kinetic_j: f64, p4: bool) -> EnergyAudit {
+    /// `geared`: the vehicle has a P3 machine, a P4 e-axle (their losses are reported).
+    pub fn from_flows(f: &Flows, d_batt_chem_j: f64, d_b12_j: f64, d_kinetic_j: f64, geared: [bool; 2]) -> EnergyAudit {
+        let [p3, p4] = geared;
         let kj = 1e-3;
         let losses_j = f.engine_loss_j
             + f.p0_loss_j
             + f.p2_loss_j
+            + f.p3_loss_j
             + f.p4_loss_j
             + f.battery_loss_j
             + f.coulombic_loss_j
@@ -120,6 +126,7 @@ impl EnergyAudit {
                 engine_kj: f.engine_loss_j * kj,
                 p0_motor_inverter_kj: f.p0_loss_j * kj,
                 p2_motor_inverter_kj: f.p2_loss_j * kj,
+                p3_motor_inverter_kj: p3.then_some(f.p3_loss_j * kj),
                 p4_motor_inverter_kj: p4.then_some(f.p4_loss_j * kj),
                 battery_i2r_kj: f.battery_loss_j * kj,
                 battery_coulombic_kj: f.coulombic_loss_j * kj,

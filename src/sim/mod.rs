@@ -302,7 +302,13 @@ impl<'a> Simulation<'a> {
         };
         let v0 = self.opts.initial.v_mps;
         let d_kin = 0.5 * p.body.m_eq_kg * (st.v * st.v - v0 * v0);
-        let audit = EnergyAudit::from_flows(&self.flows, d_chem, -st.deficit12_j, d_kin, p.p4.is_some());
+        let audit = EnergyAudit::from_flows(
+            &self.flows,
+            d_chem,
+            -st.deficit12_j,
+            d_kin,
+            [p.p3.is_some(), p.p4.is_some()],
+        );
         let dur = self.steps as f64 * c.dt_s();
         let mut time_share = std::collections::BTreeMap::new();
         let mut energy_by_mode = std::collections::BTreeMap::new();

@@ -46,21 +46,22 @@ pub struct P0Unit {
     pub belt_ratio: f64,
 }
 
-/// A P4 e-axle: the machine drives the axle the gearbox does not, through
-/// its own fixed reduction, so it turns with the wheels and is never cut off
-/// by a shift.
+/// A machine tied to the wheels through fixed reductions, so it turns with
+/// them and is never cut off by a shift: a P4 e-axle (the axle the gearbox
+/// does not drive, through its own reduction) or a P3 (the gearbox output,
+/// through its own reduction and the final drive).
 #[derive(Clone, Debug)]
-pub struct P4Unit {
+pub struct GearedMachine {
     pub motor: Motor,
-    /// Machine speed / wheel speed.
+    /// Machine speed / wheel speed, all reductions.
     pub ratio: f64,
-    /// Efficiency of the reduction, the same both ways.
+    /// Efficiency of the reductions, the same both ways.
     pub gear_eff: f64,
 }
 
-impl P4Unit {
+impl GearedMachine {
     /// Torque at the wheels of its axle for machine torque `t_nm`: the
-    /// reduction loses the same share of power motoring and generating.
+    /// reductions lose the same share of power motoring and generating.
     #[inline]
     pub fn wheel_torque_nm(&self, t_nm: f64) -> f64 {
         if t_nm >= 0.0 {
@@ -113,7 +114,9 @@ pub struct Plant {
     pub engine: Option<EngineUnit>,
     pub p0: Option<P0Unit>,
     pub p2: Option<Motor>,
-    pub p4: Option<P4Unit>,
+    /// A P3 on the gearbox output (its ratio and efficiency include the final drive).
+    pub p3: Option<GearedMachine>,
+    pub p4: Option<GearedMachine>,
     /// The engine has a clutch to the wheels (not in a series or power-split
     /// powertrain: their clutch requests are ignored).
     pub has_engine_clutch: bool,
@@ -249,7 +252,7 @@ impl Plant {
             None => None,
         };
         let p4 = match &spec.p4 {
-            Some(p) => Some(P4Unit {
+            Some(p) => Some(GearedMachine {
                 motor: motor(&p.machine, "p4.machine", v)?,
                 ratio: p.ratio,
                 gear_eff: p.gear_efficiency,
@@ -257,6 +260,15 @@ impl Plant {
             None => None,
         };
         let gearbox = gearbox(spec, engine.as_ref(), p2.as_ref(), v)?;
+        // The P3's torque goes on through the final drive of the gearbox's axle.
+        let p3 = match &spec.p3 {
+            Some(p) => Some(GearedMachine {
+                motor: motor(&p.machine, "p3.machine", v)?,
+                ratio: p.ratio * gearbox.final_ratio,
+                gear_eff: p.gear_efficiency * gearbox.final_eff,
+            }),
+            None => None,
+        };
         let launch_radps = spec
             .transmission
             .launch_speed_rpm
@@ -290,6 +302,7 @@ impl Plant {
             engine,
             p0,
             p2,
+            p3,
             p4,
             has_engine_clutch: spec.topology().engine_clutch(),
             planetary: spec.planetary.as_ref().map(|g| Planetary {
@@ -325,13 +338,22 @@ impl Plant {
         };
         MachineColumns {
             pair,
+            p3: self.p3.is_some(),
             p4: self.p4.is_some(),
         }
     }
 
     /// Number of electric machines.
     pub fn n_machines(&self) -> usize {
-        self.p0.is_some() as usize + self.p2.is_some() as usize + self.p4.is_some() as usize
+        [
+            self.p0.is_some(),
+            self.p2.is_some(),
+            self.p3.is_some(),
+            self.p4.is_some(),
+        ]
+        .into_iter()
+        .filter(|b| *b)
+        .count()
     }
 
     /// Fuel of the engine, if any.
@@ -618,6 +640,13 @@ fn pedal_map(spec: &VehicleSpec, gearbox: &Gearbox) -> (f64, f64) {
         let (t4, p4w) = curve_peaks(&p.machine.peak_torque);
         pedal_torque_nm += t4 * p.ratio * p.gear_efficiency;
         pedal_power_w += p4w * p.gear_efficiency;
+    }
+    if let Some(p) = &spec.p3 {
+        // The P3 adds past the gearbox, through the final drive.
+        let (t3, p3w) = curve_peaks(&p.machine.peak_torque);
+        let eff = p.gear_efficiency * gearbox.final_eff;
+        pedal_torque_nm += t3 * p.ratio * gearbox.final_ratio * eff;
+        pedal_power_w += p3w * eff;
     }
     (pedal_torque_nm.max(1.0), pedal_power_w.max(1.0))
 }

@@ -141,13 +141,16 @@ impl Summary {
             ("aux (12 V)", l.aux_kj),
             ("starter / cranking", l.starter_kj),
         ];
-        // The P4 line (a vehicle with an e-axle) after the P2's.
+        // The P3 and P4 lines (a vehicle with those machines) after the P2's.
+        let after_p2 = rows
+            .iter()
+            .position(|r| r.0 == "loss P2 motor+inverter")
+            .map_or(rows.len(), |i| i + 1);
         if let Some(v) = l.p4_motor_inverter_kj {
-            let after_p2 = rows
-                .iter()
-                .position(|r| r.0 == "loss P2 motor+inverter")
-                .map_or(rows.len(), |i| i + 1);
             rows.insert(after_p2, ("loss P4 motor+inverter", v));
+        }
+        if let Some(v) = l.p3_motor_inverter_kj {
+            rows.insert(after_p2, ("loss P3 motor+inverter", v));
         }
         for (k, v) in rows {
             let _ = writeln!(s, "    {k:<26} {v:>12.1}");

@@ -7,8 +7,9 @@
 //! motor_torque_nm` (or `p0_torque_nm, p2_torque_nm` for a vehicle with both
 //! machines), `battery_current_a, battery_voltage_v, battery_power_w,
 //! battery_energy_used_kwh, soc_pct, fuel_rate_gps, co2_rate_gps, mode`, then
-//! the others; the four `p4_…` columns last, and only for a vehicle with a
-//! P4 e-axle. `mode` is written as its name.
+//! the others; then the four `p4_…` columns, only for a vehicle with a P4
+//! e-axle, and the four `p3_…` columns, only for one with a P3 machine.
+//! `mode` is written as its name.
 
 use crate::hcu::Mode;
 use std::io::{self, Write};
@@ -65,9 +66,15 @@ pub mod col {
     pub const P4_SPEED_RPM: usize = 47;
     pub const P4_ELEC_POWER_W: usize = 48;
     pub const P4_REQ_TORQUE_NM: usize = 49;
-    pub const N: usize = 50;
-    /// The first P4 column: a vehicle without an e-axle shows none from here.
+    pub const P3_TORQUE_NM: usize = 50;
+    pub const P3_SPEED_RPM: usize = 51;
+    pub const P3_ELEC_POWER_W: usize = 52;
+    pub const P3_REQ_TORQUE_NM: usize = 53;
+    pub const N: usize = 54;
+    /// The first P4 column: a vehicle without an e-axle shows none of the four from here.
     pub const FIRST_P4: usize = P4_TORQUE_NM;
+    /// The first P3 column: a vehicle without a P3 shows none from here.
+    pub const FIRST_P3: usize = P3_TORQUE_NM;
 }
 
 /// Header names, in column order (`p0_torque_nm`/`p2_torque_nm` are renamed
@@ -123,6 +130,10 @@ pub const NAMES: [&str; col::N] = [
     "p4_speed_rpm",
     "p4_elec_power_w",
     "p4_torque_req_nm",
+    "p3_torque_nm",
+    "p3_speed_rpm",
+    "p3_elec_power_w",
+    "p3_torque_req_nm",
 ];
 
 /// Each column's unit, in [`NAMES`] order, as `docs/outputs.md` gives it
@@ -130,13 +141,16 @@ pub const NAMES: [&str; col::N] = [
 pub const UNITS: [&str; col::N] = [
     "s", "km/h", "km/h", "%", "–", "N·m", "0/1", "rpm", "N·m", "°C", "N·m", "N·m", "A", "V", "W", "kWh", "%", "g/s",
     "g/s", "name", "N·m", "N·m", "0–1", "0–1", "0/1", "0/1", "rpm", "rpm", "W", "W", "V", "Ω", "W", "°C", "%", "W",
-    "W", "m/s²", "m", "°C", "°C", "0/1", "0–1", "N·m", "N·m", "N·m", "N·m", "rpm", "W", "N·m",
+    "W", "m/s²", "m", "°C", "°C", "0/1", "0–1", "N·m", "N·m", "N·m", "N·m", "rpm", "W", "N·m", "N·m", "rpm", "W",
+    "N·m",
 ];
 
 /// Which machine columns a vehicle shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MachineColumns {
     pub pair: MachinePair,
+    /// A P3 machine: the `p3_…` columns are written.
+    pub p3: bool,
     /// A P4 e-axle: the `p4_…` columns are written.
     pub p4: bool,
 }
@@ -151,9 +165,14 @@ pub enum MachinePair {
 }
 
 impl MachineColumns {
-    /// Whether column `c` is written (the P4 columns only with an e-axle).
+    /// Whether column `c` is written (the P4 columns only with an e-axle,
+    /// the P3 columns only with a P3).
     fn shows(self, c: usize) -> bool {
-        self.p4 || c < col::FIRST_P4
+        if c >= col::FIRST_P3 {
+            self.p3
+        } else {
+            c < col::FIRST_P4 || self.p4
+        }
     }
 }
 
@@ -175,6 +194,7 @@ impl Default for Trace {
             0,
             MachineColumns {
                 pair: MachinePair::Single { p2: true },
+                p3: false,
                 p4: false,
             },
         )

@@ -26,6 +26,9 @@ impl VehicleSpec {
         if self.p2.is_some() {
             a.push(Actuator::P2Torque);
         }
+        if self.p3.is_some() {
+            a.push(Actuator::P3Torque);
+        }
         if self.p4.is_some() {
             a.push(Actuator::P4Torque);
         }

@@ -33,6 +33,8 @@ struct MapsInput {
     #[serde(default)]
     p2: Option<MachineBasics>,
     #[serde(default)]
+    p3: Option<P0Basics>,
+    #[serde(default)]
     p4: Option<P0Basics>,
     #[serde(default)]
     battery: Option<serde::de::IgnoredAny>,
@@ -46,7 +48,7 @@ struct EngineBasics {
     max_speed_rpm: f64,
 }
 
-/// A machine section with the machine under `machine` (P0, P4).
+/// A machine section with the machine under `machine` (P0, P3, P4).
 #[derive(Deserialize)]
 struct P0Basics {
     machine: MachineBasics,
@@ -76,7 +78,7 @@ pub enum MapsError {
     #[error("{file}: no `generate` section, so there is nothing to generate")]
     #[diagnostic(
         code(emsc::vehicle::maps),
-        help("add `generate: (engine: (...), p0: (...), p2: (...), p4: (...), battery: (...))` with the rated figures (docs/vehicle.md, \"Generated maps\")")
+        help("add `generate: (engine: (...), p0: (...), p2: (...), p3: (...), p4: (...), battery: (...))` with the rated figures (docs/vehicle.md, \"Generated maps\")")
     )]
     NoGenerate { file: String },
     #[error("{file}: `{marker}` is missing")]
@@ -141,12 +143,12 @@ pub fn regenerate(file: &str, src: &str) -> Result<Regenerated, MapsError> {
 /// Problems of the rated figures, as field paths (`generate.engine.max_torque_nm`).
 /// Also called by the full validation, so that a file never holds figures
 /// the generator would refuse.
+/// `max_rpm`: each machine's maximum speed (P0, P2, P3, P4; `None` where
+/// there is none).
 pub fn check_spec(
     g: &GenerateSpec,
     engine: Option<(f64, f64)>,
-    p0_max_rpm: Option<f64>,
-    p2_max_rpm: Option<f64>,
-    p4_max_rpm: Option<f64>,
+    max_rpm: [Option<f64>; 4],
     has_battery: bool,
 ) -> Vec<Issue> {
     let mut out = Vec::new();
@@ -202,11 +204,8 @@ pub fn check_spec(
             );
         }
     }
-    for (name, rating, max) in [
-        ("p0", &g.p0, p0_max_rpm),
-        ("p2", &g.p2, p2_max_rpm),
-        ("p4", &g.p4, p4_max_rpm),
-    ] {
+    let ratings = [("p0", &g.p0), ("p2", &g.p2), ("p3", &g.p3), ("p4", &g.p4)];
+    for ((name, rating), max) in ratings.into_iter().zip(max_rpm) {
         if let Some(m) = rating {
             let p = format!("generate.{name}");
             if max.is_none() {
@@ -289,6 +288,11 @@ fn check(input: &MapsInput, g: &GenerateSpec) -> Vec<Issue> {
         &mut out,
     );
     let p2 = machine("p2.max_speed_rpm", input.p2.as_ref(), &mut out);
+    let p3 = machine(
+        "p3.machine.max_speed_rpm",
+        input.p3.as_ref().map(|p| &p.machine),
+        &mut out,
+    );
     let p4 = machine(
         "p4.machine.max_speed_rpm",
         input.p4.as_ref().map(|p| &p.machine),
@@ -297,7 +301,7 @@ fn check(input: &MapsInput, g: &GenerateSpec) -> Vec<Issue> {
     if !out.is_empty() {
         return out;
     }
-    check_spec(g, engine, p0, p2, p4, input.battery.is_some())
+    check_spec(g, engine, [p0, p2, p3, p4], input.battery.is_some())
 }
 
 fn issue(path: &str, message: String) -> Issue {
@@ -332,6 +336,7 @@ fn blocks_of(input: &MapsInput, g: &GenerateSpec) -> Blocks {
     let machines = [
         ("p0", &g.p0, input.p0.as_ref().map(|p| p.machine.max_speed_rpm)),
         ("p2", &g.p2, input.p2.as_ref().map(|m| m.max_speed_rpm)),
+        ("p3", &g.p3, input.p3.as_ref().map(|p| p.machine.max_speed_rpm)),
         ("p4", &g.p4, input.p4.as_ref().map(|p| p.machine.max_speed_rpm)),
     ];
     for (name, rating, max) in machines {
@@ -370,7 +375,7 @@ fn unproduced_reason(block: &str, g: &GenerateSpec) -> String {
         "engine" if block == "engine_fuel_map_cold" && g.engine.is_some() => {
             "`generate.engine.cold_map` is false".into()
         }
-        "engine" | "p0" | "p2" | "p4" | "battery" => format!("`generate.{component}` is absent"),
+        "engine" | "p0" | "p2" | "p3" | "p4" | "battery" => format!("`generate.{component}` is absent"),
         _ => "no generator has that name (see docs/vehicle.md for the block names)".into(),
     }
 }
@@ -388,6 +393,9 @@ fn marker_place(block: &str) -> String {
         "p2_curves" => ("p2: (...)", "peak_torque … cont_gen_torque"),
         "p2_efficiency" => ("p2: (...)", "efficiency"),
         "p2_drag" => ("p2: (...)", "drag_torque"),
+        "p3_curves" => ("p3: (machine: (...))", "peak_torque … cont_gen_torque"),
+        "p3_efficiency" => ("p3: (machine: (...))", "efficiency"),
+        "p3_drag" => ("p3: (machine: (...))", "drag_torque"),
         "p4_curves" => ("p4: (machine: (...))", "peak_torque … cont_gen_torque"),
         "p4_efficiency" => ("p4: (machine: (...))", "efficiency"),
         "p4_drag" => ("p4: (machine: (...))", "drag_torque"),

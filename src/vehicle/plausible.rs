@@ -101,7 +101,7 @@ pub const BOUNDS: &[Bound] = &[
         values: |v| opt("p0.belt_ratio", v.p0.as_ref().map(|p| p.belt_ratio)),
     },
     Bound {
-        field: "p0.machine.max_speed_rpm, p2.max_speed_rpm, p4.machine.max_speed_rpm",
+        field: "p0.machine.max_speed_rpm, p2.max_speed_rpm, p3.machine.max_speed_rpm, p4.machine.max_speed_rpm",
         unit: "rpm",
         hard: (500.0, 50_000.0),
         usual: (3_000.0, 25_000.0),
@@ -112,11 +112,23 @@ pub const BOUNDS: &[Bound] = &[
             );
             out.extend(opt("p2.max_speed_rpm", v.p2.as_ref().map(|m| m.max_speed_rpm)));
             out.extend(opt(
+                "p3.machine.max_speed_rpm",
+                v.p3.as_ref().map(|p| p.machine.max_speed_rpm),
+            ));
+            out.extend(opt(
                 "p4.machine.max_speed_rpm",
                 v.p4.as_ref().map(|p| p.machine.max_speed_rpm),
             ));
             out
         },
+    },
+    Bound {
+        // Onto the gearbox output shaft; the final drive follows.
+        field: "p3.ratio",
+        unit: "1",
+        hard: (0.3, 10.0),
+        usual: (1.0, 5.0),
+        values: |v| opt("p3.ratio", v.p3.as_ref().map(|p| p.ratio)),
     },
     Bound {
         field: "p4.ratio",

@@ -43,6 +43,10 @@ pub struct VehicleSpec {
     /// P2 machine on the gearbox input (the traction motor of a BEV).
     #[serde(default)]
     pub p2: Option<MotorSpec>,
+    /// P3: a machine on the gearbox output, through its own reduction and
+    /// then the final drive.
+    #[serde(default)]
+    pub p3: Option<P3Spec>,
     /// P4 e-axle: a machine driving the other axle through its own reduction.
     #[serde(default)]
     pub p4: Option<P4Spec>,
@@ -292,16 +296,25 @@ pub struct PlanetarySpec {
     pub ring_teeth: f64,
 }
 
-/// An e-axle on the axle the gearbox does not drive ("through the road").
+/// A machine tied to the wheels through a fixed reduction of its own: a P3
+/// on the gearbox output, or a P4 e-axle on the axle the gearbox does not
+/// drive ("through the road").
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
-pub struct P4Spec {
-    /// Machine speed / wheel speed: the e-axle's reduction and differential.
+pub struct GearedMachineSpec {
+    /// Machine speed / the speed of the shaft it drives: for a P4 the
+    /// wheels (the e-axle's reduction and differential), for a P3 the
+    /// gearbox output (the final drive follows).
     pub ratio: f64,
     /// Efficiency of that reduction, the same both ways (0..1].
     pub gear_efficiency: f64,
     pub machine: MotorSpec,
 }
+
+/// A P3: a machine on the gearbox output shaft.
+pub type P3Spec = GearedMachineSpec;
+/// A P4 e-axle.
+pub type P4Spec = GearedMachineSpec;
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
@@ -519,6 +532,8 @@ pub struct GenerateSpec {
     pub p0: Option<MotorRatingSpec>,
     #[serde(default)]
     pub p2: Option<MotorRatingSpec>,
+    #[serde(default)]
+    pub p3: Option<MotorRatingSpec>,
     #[serde(default)]
     pub p4: Option<MotorRatingSpec>,
     #[serde(default)]

@@ -2,7 +2,7 @@
 //! engine's side reaches the gearbox (docs/vehicle.md, section 2).
 //!
 //! The vehicle file writes it as a `topology` section; the component sections
-//! (`engine`, `p0`, `p2`, `p4`, `planetary`) give each part's data. The plant
+//! (`engine`, `p0`, `p2`, `p3`, `p4`, `planetary`) give each part's data. The plant
 //! is one formulation over these seats (docs/physics.md): a part that is
 //! absent contributes nothing, so any valid composition runs through the same
 //! step. The architecture name a strategy's `for` clause targets is derived
@@ -21,6 +21,7 @@ pub enum PartSpec {
     Engine,
     P0,
     P2,
+    P3,
     P4,
 }
 
@@ -30,6 +31,7 @@ impl PartSpec {
             PartSpec::Engine => "engine",
             PartSpec::P0 => "p0",
             PartSpec::P2 => "p2",
+            PartSpec::P3 => "p3",
             PartSpec::P4 => "p4",
         }
     }
@@ -65,6 +67,9 @@ pub struct TopologySpec {
     /// The gearbox input shaft (a power split's ring, the reduction's input): `p2`.
     #[serde(default)]
     pub gearbox_input: Vec<PartSpec>,
+    /// The gearbox output shaft, ahead of the final drive: `p3`.
+    #[serde(default)]
+    pub gearbox_output: Vec<PartSpec>,
     /// The axle the gearbox does not drive: `p4`, an e-axle.
     #[serde(default)]
     pub other_axle: Vec<PartSpec>,
@@ -84,6 +89,7 @@ pub struct Topology {
     pub p0: Option<P0Seat>,
     pub coupling: CouplingSpec,
     pub p2: bool,
+    pub p3: bool,
     pub p4: bool,
 }
 
@@ -103,17 +109,19 @@ impl TopologySpec {
             },
             coupling: self.engine_to_gearbox,
             p2: on(&self.gearbox_input, PartSpec::P2),
+            p3: on(&self.gearbox_output, PartSpec::P3),
             p4: on(&self.other_axle, PartSpec::P4),
         }
     }
 
     /// Each seat's field name, its parts as written, and the parts that can
     /// sit on it.
-    pub fn seats(&self) -> [(&'static str, &[PartSpec], &'static [PartSpec]); 4] {
+    pub fn seats(&self) -> [(&'static str, &[PartSpec], &'static [PartSpec]); 5] {
         [
             ("crank", &self.crank, &[PartSpec::Engine, PartSpec::P0]),
             ("sun", &self.sun, &[PartSpec::P0]),
             ("gearbox_input", &self.gearbox_input, &[PartSpec::P2]),
+            ("gearbox_output", &self.gearbox_output, &[PartSpec::P3]),
             ("other_axle", &self.other_axle, &[PartSpec::P4]),
         ]
     }
@@ -133,6 +141,7 @@ impl TopologySpec {
             engine_to_gearbox: t.coupling,
             sun: only(t.p0 == Some(P0Seat::Sun), PartSpec::P0),
             gearbox_input: only(t.p2, PartSpec::P2),
+            gearbox_output: only(t.p3, PartSpec::P3),
             other_axle: only(t.p4, PartSpec::P4),
         }
     }
@@ -144,11 +153,12 @@ impl Topology {
     pub fn of_architecture(a: Architecture) -> Topology {
         use Architecture::*;
         use CouplingSpec as C;
-        let parallel = |p0: bool, p2: bool, p4: bool| Topology {
+        let parallel = |p0: bool, p2: bool, p3: bool, p4: bool| Topology {
             engine: true,
             p0: p0.then_some(P0Seat::Crank),
             coupling: C::Clutch,
             p2,
+            p3,
             p4,
         };
         let with = |coupling: CouplingSpec, p0: Option<P0Seat>, p4: bool| Topology {
@@ -156,17 +166,26 @@ impl Topology {
             p0,
             coupling,
             p2: true,
+            p3: false,
             p4,
         };
         match a {
-            P0 => parallel(true, false, false),
-            P2 => parallel(false, true, false),
-            P4 => parallel(false, false, true),
-            P0p2 => parallel(true, true, false),
-            P0p4 => parallel(true, false, true),
-            P2p4 => parallel(false, true, true),
-            P0p2p4 => parallel(true, true, true),
-            Conventional => parallel(false, false, false),
+            P0 => parallel(true, false, false, false),
+            P2 => parallel(false, true, false, false),
+            P4 => parallel(false, false, false, true),
+            P0p2 => parallel(true, true, false, false),
+            P0p4 => parallel(true, false, false, true),
+            P2p4 => parallel(false, true, false, true),
+            P0p2p4 => parallel(true, true, false, true),
+            P3 => parallel(false, false, true, false),
+            P0p3 => parallel(true, false, true, false),
+            P2p3 => parallel(false, true, true, false),
+            P0p2p3 => parallel(true, true, true, false),
+            P3p4 => parallel(false, false, true, true),
+            P0p3p4 => parallel(true, false, true, true),
+            P2p3p4 => parallel(false, true, true, true),
+            P0p2p3p4 => parallel(true, true, true, true),
+            Conventional => parallel(false, false, false, false),
             Series => with(C::None, Some(P0Seat::Crank), false),
             SeriesP4 => with(C::None, Some(P0Seat::Crank), true),
             PowerSplit => with(C::Planetary, Some(P0Seat::Sun), false),
@@ -196,7 +215,7 @@ impl Topology {
     }
 
     pub fn has_machine(&self) -> bool {
-        self.p0.is_some() || self.p2 || self.p4
+        self.p0.is_some() || self.p2 || self.p3 || self.p4
     }
 
     /// One line of what sits where (`emsc vehicle check`).
@@ -314,7 +333,14 @@ pub(super) fn check(v: &VehicleSpec) -> Vec<Issue> {
         );
     }
     // A path to the wheels of the gearbox's axle.
-    if !t.p2 && !t.engine_clutch() && ts.engine_to_gearbox != CouplingSpec::Planetary {
+    if t.p3 && !t.engine_clutch() {
+        err(
+            "topology.gearbox_output".into(),
+            "a `p3` sits behind a shifting gearbox, which only a clutch-coupled engine has; behind a fixed reduction (series, power split, battery-electric) it is the same place as the gearbox input: write `gearbox_input: [p2]`"
+                .into(),
+        );
+    }
+    if !t.p2 && !t.p3 && !t.engine_clutch() && ts.engine_to_gearbox != CouplingSpec::Planetary {
         err(
             "topology.gearbox_input".into(),
             "nothing drives the gearbox's axle: put `p2` on the gearbox input, or couple the engine (`clutch`)".into(),
@@ -345,6 +371,7 @@ fn home(p: PartSpec) -> &'static str {
         PartSpec::Engine => "the engine is on the crank",
         PartSpec::P0 => "`p0` is on the crank (belt) or on a power split's sun",
         PartSpec::P2 => "`p2` is on the gearbox input",
+        PartSpec::P3 => "`p3` is on the gearbox output",
         PartSpec::P4 => "`p4` is on the other axle",
     }
 }
@@ -368,6 +395,7 @@ fn components(v: &VehicleSpec, t: &Topology, err: &mut impl FnMut(String, String
         (PartSpec::Engine, t.engine, v.engine.is_some()),
         (PartSpec::P0, t.p0.is_some(), v.p0.is_some()),
         (PartSpec::P2, t.p2, v.p2.is_some()),
+        (PartSpec::P3, t.p3, v.p3.is_some()),
         (PartSpec::P4, t.p4, v.p4.is_some()),
     ] {
         match (placed, present) {
@@ -449,6 +477,7 @@ impl VehicleSpec {
                     CouplingSpec::None
                 },
                 p2: self.p2.is_some(),
+                p3: self.p3.is_some(),
                 p4: self.p4.is_some(),
             },
         }
@@ -485,6 +514,7 @@ mod tests {
             p0: None,
             coupling: CouplingSpec::None,
             p2: true,
+            p3: false,
             p4: false,
         };
         assert_eq!(t.architecture(), None);

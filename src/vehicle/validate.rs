@@ -223,14 +223,10 @@ pub fn validate(v: &VehicleSpec) -> Vec<Issue> {
     if let Some(m) = &v.p2 {
         motor(&mut c, "p2", m);
     }
-    if let Some(p4) = &v.p4 {
-        c.positive("p4.ratio", p4.ratio);
-        if c.finite("p4.gear_efficiency", p4.gear_efficiency)
-            && !(p4.gear_efficiency > 0.0 && p4.gear_efficiency <= 1.0)
-        {
-            c.err("p4.gear_efficiency", "must be > 0 and <= 1");
+    for (name, m) in [("p3", &v.p3), ("p4", &v.p4)] {
+        if let Some(m) = m {
+            geared_machine(&mut c, name, m);
         }
-        motor(&mut c, "p4.machine", &p4.machine);
     }
     transmission(&mut c, &v.transmission);
     if let Some(b) = &v.battery {
@@ -249,13 +245,26 @@ pub fn validate(v: &VehicleSpec) -> Vec<Issue> {
         c.out.extend(super::maps::check_spec(
             g,
             v.engine.as_ref().map(|e| (e.idle_speed_rpm, e.max_speed_rpm)),
-            v.p0.as_ref().map(|p| p.machine.max_speed_rpm),
-            v.p2.as_ref().map(|m| m.max_speed_rpm),
-            v.p4.as_ref().map(|p| p.machine.max_speed_rpm),
+            [
+                v.p0.as_ref().map(|p| p.machine.max_speed_rpm),
+                v.p2.as_ref().map(|m| m.max_speed_rpm),
+                v.p3.as_ref().map(|p| p.machine.max_speed_rpm),
+                v.p4.as_ref().map(|p| p.machine.max_speed_rpm),
+            ],
             v.battery.is_some(),
         ));
     }
     c.out
+}
+
+/// A P3 or P4 section: its reduction and its machine.
+fn geared_machine(c: &mut Checker, name: &str, m: &GearedMachineSpec) {
+    c.positive(&format!("{name}.ratio"), m.ratio);
+    let eff = format!("{name}.gear_efficiency");
+    if c.finite(&eff, m.gear_efficiency) && !(m.gear_efficiency > 0.0 && m.gear_efficiency <= 1.0) {
+        c.err(&eff, "must be > 0 and <= 1");
+    }
+    motor(c, &format!("{name}.machine"), &m.machine);
 }
 
 fn body(c: &mut Checker, b: &BodySpec) {

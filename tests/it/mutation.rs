@@ -214,6 +214,9 @@ fn random_inputs(rng: &mut Rng) -> HcuInputs {
         p4_speed_radps: f() * 2.0,
         p4_torque_max_nm: f(),
         p4_torque_min_nm: -f(),
+        p3_speed_radps: f() * 2.0,
+        p3_torque_max_nm: f(),
+        p3_torque_min_nm: -f(),
     }
 }
 

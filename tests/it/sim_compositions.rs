@@ -1,7 +1,8 @@
 //! Every composition the topology admits runs through the one plant: for each
-//! of the fourteen architectures a vehicle is composed from bundled parts
+//! of the twenty-two architectures a vehicle is composed from bundled parts
 //! (an e-axle added to a series, a power split or a BEV, a P0 added to a
-//! P2+P4, the gearbox machine taken out of one), checked clean, randomised
+//! P2+P4, the gearbox machine taken out of one, the e-axle's machine put on
+//! the gearbox output as a P3), checked clean, randomised
 //! within physical ranges and run over WLTC or NEDC with the test controller. The
 //! traces stay finite, the energy audit closes within 0.5 %, the SOC stays
 //! within [0, 100] % and the car drives the cycle's distance within 2 %.
@@ -31,6 +32,15 @@ fn compose(a: Architecture) -> VehicleSpec {
     } else {
         s.p4 = None;
     }
+    // A P3: the e-axle's machine on the gearbox output, at the same speed
+    // over the wheels' (its reduction over the final drive's).
+    s.p3 = if t.p3 {
+        let mut p = common::spec("p2p4_phev").p4.expect("p2p4_phev has an e-axle");
+        p.ratio /= s.transmission.final_drive_ratio;
+        Some(p)
+    } else {
+        None
+    };
     if t.engine_clutch() {
         s.p0 = if t.p0.is_some() {
             common::spec("v2_p0p2_phev").p0
@@ -98,13 +108,13 @@ proptest! {
         if let Some(b) = &mut s.battery {
             b.cell_capacity_ah *= cap;
         }
-        for m in [s.p2.as_mut(), s.p4.as_mut().map(|p| &mut p.machine)].into_iter().flatten() {
+        for m in [s.p2.as_mut(), s.p3.as_mut().map(|p| &mut p.machine), s.p4.as_mut().map(|p| &mut p.machine)].into_iter().flatten() {
             for c in [&mut m.peak_torque, &mut m.cont_torque] { scale_curve(c, motor); }
             if let Some(c) = &mut m.peak_gen_torque { scale_curve(c, motor); }
             if let Some(c) = &mut m.cont_gen_torque { scale_curve(c, motor); }
         }
-        if let Some(p4) = &mut s.p4 {
-            p4.ratio *= p4_ratio;
+        for p in [s.p3.as_mut(), s.p4.as_mut()].into_iter().flatten() {
+            p.ratio *= p4_ratio;
         }
         let issues = emsc::vehicle::validate::validate(&s);
         prop_assert!(issues.is_empty(), "{a}: {issues:?}");
@@ -145,6 +155,7 @@ proptest! {
         crank in seat(),
         sun in seat(),
         input in seat(),
+        output in seat(),
         axle in seat(),
         coupling in prop::sample::select(vec!["clutch", "planetary", "none", "k1"]),
         donor in prop::sample::select(vec!["p2p4_phev", "v2_p0p2_phev", "prius_c_split", "bev_compact", "series_rex"]),
@@ -154,8 +165,8 @@ proptest! {
         ).unwrap();
         let line = src.lines().find(|l| l.trim_start().starts_with("topology:")).unwrap();
         let t = format!(
-            "    topology: (crank: [{}], engine_to_gearbox: {coupling}, sun: [{}], gearbox_input: [{}], other_axle: [{}]),",
-            crank.join(", "), sun.join(", "), input.join(", "), axle.join(", ")
+            "    topology: (crank: [{}], engine_to_gearbox: {coupling}, sun: [{}], gearbox_input: [{}], gearbox_output: [{}], other_axle: [{}]),",
+            crank.join(", "), sun.join(", "), input.join(", "), output.join(", "), axle.join(", ")
         );
         match emsc::vehicle::parse("vehicles/x.ron", &src.replace(line, &t)) {
             Ok(spec) => {
@@ -171,4 +182,97 @@ proptest! {
             }
         }
     }
+}
+
+/// A P3 drives through the final drive alone: at every step its speed is the
+/// wheels' mean speed times its reduction and the final drive; with the
+/// engine decoupled the wheels get exactly its torque through those
+/// reductions; and a shift, which cuts the torque through the gearbox, leaves
+/// the P3's request whole.
+#[test]
+fn a_p3_turns_with_the_wheels_and_a_shift_does_not_cut_it() {
+    use emsc::sim::trace::col;
+    let s = compose(Architecture::P3);
+    let p3 = s.p3.clone().expect("a P3 composition has a P3");
+    let p = Plant::from_spec(
+        &s,
+        &PlantOptions {
+            soc0: Some(0.14),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let c = emsc::cycle::bundled("wltc3b").unwrap().resample(0.1).unwrap();
+    let mut ctrl = common::test_controller::TestController::for_plant(&p);
+    let r = simulate(&p, &c, &mut ctrl, &SimOptions::default());
+    let tr = &r.trace;
+    assert!(
+        r.summary.energy_audit.residual_rel < 0.005,
+        "audit {:e}",
+        r.summary.energy_audit.residual_rel
+    );
+    let (d, d0) = (r.summary.distance_km, r.summary.target_distance_km);
+    assert!((d / d0 - 1.0).abs() < 0.02, "drove {d:.2} of {d0:.2} km");
+    let ratio = p3.ratio * s.transmission.final_drive_ratio;
+    let eff = p3.gear_efficiency * s.transmission.final_drive_efficiency;
+    let rpm = std::f64::consts::PI / 30.0;
+    let dt = 0.1;
+    let col = |c: usize| tr.column(c);
+    let (dist, w3, t3, t3_req) = (
+        col(col::DISTANCE_M),
+        col(col::P3_SPEED_RPM),
+        col(col::P3_TORQUE_NM),
+        col(col::P3_REQ_TORQUE_NM),
+    );
+    let (eng_on, clutch, t_w, shift) = (
+        col(col::ENGINE_ON),
+        col(col::CLUTCH_CLOSED),
+        col(col::WHEEL_TORQUE_NM),
+        col(col::SHIFT_FACTOR),
+    );
+    let (t_e, t_e_req) = (col(col::ENGINE_TORQUE_NM), col(col::ENGINE_REQ_TORQUE_NM));
+    let r_w = s.body.wheel_radius_m;
+    let (mut ev_steps, mut shift_steps, mut shift_whole) = (0, 0, 0);
+    for k in 1..tr.n {
+        // Speed: the wheels' mean speed over the step (distance / dt).
+        let w_expect = (dist[k] - dist[k - 1]) / dt / r_w * ratio;
+        assert!(
+            (w3[k] * rpm - w_expect).abs() <= 1e-9 * w_expect.abs().max(1.0),
+            "step {k}: {} vs {w_expect} rad/s",
+            w3[k] * rpm
+        );
+        // Engine decoupled: the wheels get the P3's torque and nothing else.
+        if eng_on[k] < 0.5 && clutch[k] < 0.5 && t3[k] != 0.0 {
+            let expect = if t3[k] >= 0.0 {
+                t3[k] * ratio * eff
+            } else {
+                t3[k] * ratio / eff
+            };
+            assert!(
+                (t_w[k] - expect).abs() <= 1e-9 * expect.abs().max(1.0),
+                "step {k}: wheel {} vs P3 {expect} N·m",
+                t_w[k]
+            );
+            ev_steps += 1;
+        }
+        // A shift with the engine coupled and both requesting torque.
+        if shift[k] < 1.0 && clutch[k] > 0.5 && t_e_req[k] > 5.0 && t3_req[k].abs() > 1.0 {
+            shift_steps += 1;
+            assert!(
+                t_e[k] <= shift[k] * t_e_req[k] + 1e-9,
+                "step {k}: engine {} over its shift share",
+                t_e[k]
+            );
+            if t3[k] == t3_req[k] {
+                shift_whole += 1;
+            }
+        }
+    }
+    eprintln!("P3: {ev_steps} electric steps, {shift_whole} of {shift_steps} shift steps whole");
+    assert!(ev_steps > 1000, "only {ev_steps} electric steps on the P3");
+    assert!(shift_steps > 10, "only {shift_steps} shift steps with both torques");
+    assert!(
+        shift_whole * 10 >= shift_steps * 9,
+        "{shift_whole} of {shift_steps} shift steps kept the P3's torque"
+    );
 }

@@ -372,7 +372,28 @@ fn composition_errors_point_at_the_seat() {
         "architecture",
         "which is `p2`",
     );
+    rejects(
+        &with("topology: (crank: [engine], engine_to_gearbox: clutch, gearbox_output: [p2]),"),
+        "topology.gearbox_output[0]",
+        "`p2` is on the gearbox input",
+    );
+    rejects(
+        &with("topology: (crank: [engine], engine_to_gearbox: clutch, gearbox_input: [p2], gearbox_output: [p3]),"),
+        "topology.gearbox_output[0]",
+        "has no `p3` section",
+    );
     rejects(&with(""), "topology", "missing");
+    // A P3 behind a fixed reduction is a P2 by another name.
+    let mut bev_p3 = crate::common::spec("bev_compact");
+    bev_p3.p3 = crate::common::spec("p2p4_phev").p4;
+    bev_p3.topology.as_mut().unwrap().gearbox_output = vec![emsc::vehicle::topology::PartSpec::P3];
+    let issues = emsc::vehicle::validate::validate(&bev_p3);
+    assert!(
+        issues
+            .iter()
+            .any(|i| i.path == "topology.gearbox_output" && i.message.contains("behind a shifting gearbox")),
+        "{issues:?}"
+    );
     let bev = bundled_src("bev_compact");
     rejects(
         &bev.replace("engine_to_gearbox: none", "engine_to_gearbox: clutch"),

@@ -34,6 +34,11 @@ impl Plant {
             } else {
                 0.0
             },
+            t_p3: if self.p3.is_some() {
+                o.p3_torque_req_nm.clamp(lim.l3.min_nm, lim.l3.max_nm)
+            } else {
+                0.0
+            },
             t_p4: if self.p4.is_some() {
                 o.p4_torque_req_nm.clamp(lim.l4.min_nm, lim.l4.max_nm)
             } else {
@@ -51,6 +56,9 @@ impl Plant {
         }
         if !act.t_p2.is_finite() {
             act.t_p2 = 0.0;
+        }
+        if !act.t_p3.is_finite() {
+            act.t_p3 = 0.0;
         }
         if !act.t_p4.is_finite() {
             act.t_p4 = 0.0;
@@ -113,15 +121,24 @@ impl Plant {
     /// Regen blending: the machines may take only a share of a braking request `req`.
     #[inline(always)]
     pub(super) fn blend_regen(&self, belt: f64, s: &Start, lim: &Limits, req: f64, act: &mut Act) {
-        // In neutral only an e-axle can recuperate.
-        if !(req < 0.0 && (s.ratio > 0.0 || self.p4.is_some())) {
+        // In neutral only a machine past the gearbox (P3, P4) can recuperate.
+        if !(req < 0.0 && (s.ratio > 0.0 || self.p3.is_some() || self.p4.is_some())) {
             return;
         }
         let r = self.body.wheel_radius_m;
-        let w_m = if self.p2.is_some() { s.w_in } else { lim.w_p0_now };
+        let w_m = if self.p2.is_some() {
+            s.w_in
+        } else if self.p3.is_some() {
+            lim.w_p3_now
+        } else {
+            lim.w_p0_now
+        };
         let share = self.brakes.regen_fraction(-req / (r * self.body.m_eq_kg), s.v, w_m);
         let k0 = if act.coupled { belt * s.ratio } else { 0.0 };
         let mut neg = act.t_p0.min(0.0) * k0 + act.t_p2.min(0.0) * s.ratio;
+        if let Some(p) = &self.p3 {
+            neg += act.t_p3.min(0.0) * p.ratio;
+        }
         if let Some(p) = &self.p4 {
             neg += act.t_p4.min(0.0) * p.ratio;
         }
@@ -133,6 +150,9 @@ impl Plant {
             }
             if act.t_p2 < 0.0 {
                 act.t_p2 *= sc;
+            }
+            if act.t_p3 < 0.0 {
+                act.t_p3 *= sc;
             }
             if act.t_p4 < 0.0 {
                 act.t_p4 *= sc;

@@ -36,6 +36,9 @@ impl Plant {
         if let Some(m) = &self.p2 {
             m.advance_with(&mut st.p2, ev.w_p2, ev.t_p2, dt, pre.p2_shared);
         }
+        if let Some(p) = &self.p3 {
+            p.motor.advance_with(&mut st.p3, ev.w_p3, ev.t_p3, dt, pre.p3_shared);
+        }
         if let Some(p) = &self.p4 {
             p.motor.advance_with(&mut st.p4, ev.w_p4, ev.t_p4, dt, pre.p4_shared);
         }

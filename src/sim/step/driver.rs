@@ -88,6 +88,9 @@ impl Plant {
             p4_speed_radps: lim.w_p4_now,
             p4_torque_max_nm: lim.l4.max_nm,
             p4_torque_min_nm: lim.l4.min_nm,
+            p3_speed_radps: lim.w_p3_now,
+            p3_torque_max_nm: lim.l3.max_nm,
+            p3_torque_min_nm: lim.l3.min_nm,
             user_mode,
             key_on: s.key_on,
         }

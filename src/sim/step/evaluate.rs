@@ -41,6 +41,8 @@ pub(super) struct Act {
     pub(super) t_e: f64,
     pub(super) t_p0: f64,
     pub(super) t_p2: f64,
+    /// P3 machine torque (0 without one).
+    pub(super) t_p3: f64,
     /// P4 e-axle machine torque (0 without one).
     pub(super) t_p4: f64,
     pub(super) coupled: bool,
@@ -56,16 +58,19 @@ pub(super) struct Eval {
     pub(super) t_e: f64,
     pub(super) t_p0: f64,
     pub(super) t_p2: f64,
+    pub(super) t_p3: f64,
     pub(super) t_p4: f64,
     /// Powertrain torque at the wheels, both axles.
     pub(super) t_wheel: f64,
-    /// Of which through the gearbox (the axle its traction limit applies to).
+    /// Of which on the gearbox's axle, through the gearbox and from a P3
+    /// (the axle its traction limit applies to).
     pub(super) t_wheel_gearbox: f64,
     pub(super) t_fric: f64,
     pub(super) motion: Motion,
     pub(super) w_e: f64,
     pub(super) w_p0: f64,
     pub(super) w_p2: f64,
+    pub(super) w_p3: f64,
     pub(super) w_p4: f64,
     pub(super) w_w_mid: f64,
     pub(super) fuel_gps: f64,
@@ -75,9 +80,11 @@ pub(super) struct Eval {
     pub(super) p_mech_p2: f64,
     pub(super) p_el_p0: f64,
     pub(super) p_el_p2: f64,
+    pub(super) p_mech_p3: f64,
+    pub(super) p_el_p3: f64,
     pub(super) p_mech_p4: f64,
     pub(super) p_el_p4: f64,
-    /// Gearbox and final drive, and the e-axle's reduction.
+    /// Gearbox and final drive, and the P3's and the e-axle's reductions.
     pub(super) p_trans_loss: f64,
     pub(super) p_clutch_loss: f64,
     pub(super) p_tc_loss: f64,
@@ -88,7 +95,7 @@ pub(super) struct Eval {
 
 impl Eval {
     pub(super) fn p_motors(&self) -> f64 {
-        self.p_el_p0 + self.p_el_p2 + self.p_el_p4
+        self.p_el_p0 + self.p_el_p2 + self.p_el_p3 + self.p_el_p4
     }
 }
 
@@ -176,7 +183,20 @@ impl Plant {
             }
             None => (0.0, 0.0),
         };
-        let t_w = if self.p4.is_some() { t_gb + t_w4 } else { t_gb };
+        // A P3 adds on the gearbox's axle, past the gearbox (a shift does not cut it).
+        let (t_p3, t_w3) = match &self.p3 {
+            Some(p) => {
+                let t = if zero_current(a.t_p3) {
+                    -p.motor.drag_nm(c.v / r * p.ratio)
+                } else {
+                    a.t_p3
+                };
+                (t, p.wheel_torque_nm(t))
+            }
+            None => (0.0, 0.0),
+        };
+        let t_axle = if self.p3.is_some() { t_gb + t_w3 } else { t_gb };
+        let t_w = if self.p4.is_some() { t_axle + t_w4 } else { t_axle };
         let t_fric = Brakes::friction_torque_nm(c.req_nm, t_w, self.brake_capacity_nm);
         let m = self.body.advance(c.v, t_w / r, t_fric / r, &c.road, c.dt);
         let v_mid = m.ds_m / c.dt;
@@ -249,6 +269,16 @@ impl Plant {
                 ev.p_crank_mech += t_crank_p2 * w_cr;
             }
         }
+        if let Some(p) = &self.p3 {
+            ev.w_p3 = w_w * p.ratio;
+            ev.p_mech_p3 = t_p3 * ev.w_p3;
+            ev.p_el_p3 = if zero_current(a.t_p3) {
+                0.0
+            } else {
+                p.motor.electrical_power_w(ev.w_p3, t_p3, ev.p_mech_p3)
+            };
+            ev.t_p3 = t_p3;
+        }
         if let Some(p) = &self.p4 {
             ev.w_p4 = w_w * p.ratio;
             ev.p_mech_p4 = t_p4 * ev.w_p4;
@@ -270,6 +300,9 @@ impl Plant {
         }
         // Driveline losses.
         ev.p_trans_loss = t_in * w_g - t_gb * w_w;
+        if self.p3.is_some() {
+            ev.p_trans_loss += ev.p_mech_p3 - t_w3 * w_w;
+        }
         if self.p4.is_some() {
             ev.p_trans_loss += ev.p_mech_p4 - t_w4 * w_w;
         }
@@ -282,7 +315,7 @@ impl Plant {
         ev.t_p0 = t_p0 + t_crank_p0;
         ev.t_p2 = t_p2 + t_crank_p2;
         ev.t_wheel = t_w;
-        ev.t_wheel_gearbox = t_gb;
+        ev.t_wheel_gearbox = t_axle;
         ev.t_fric = t_fric;
         ev.motion = m;
         ev.w_e = if c.eng_mode == EngMode::Cranking { w_crank } else { w_e };

@@ -28,6 +28,9 @@ impl Plant {
         fl.engine_loss_j += (ev.p_fuel - ev.p_eng_shaft) * dt;
         fl.p0_loss_j += (ev.p_el_p0 - ev.p_mech_p0) * dt;
         fl.p2_loss_j += (ev.p_el_p2 - ev.p_mech_p2) * dt;
+        if self.p3.is_some() {
+            fl.p3_loss_j += (ev.p_el_p3 - ev.p_mech_p3) * dt;
+        }
         if self.p4.is_some() {
             fl.p4_loss_j += (ev.p_el_p4 - ev.p_mech_p4) * dt;
         }

@@ -18,9 +18,9 @@ pub(super) struct Scaled {
 /// Scale the motoring (sign > 0) or generating (sign < 0) machine torques by
 /// s. Motoring is by power, not by torque: a machine turning backwards (MG1
 /// on a power split's sun at high road speed and low engine speed) motors
-/// with a negative torque. `w` = the machines' speeds (P0, P2, P4).
+/// with a negative torque. `w` = the machines' speeds (P0, P2, P3, P4).
 #[inline]
-fn scaled(base: &Act, s: f64, sign: f64, w: (f64, f64, f64)) -> Act {
+fn scaled(base: &Act, s: f64, sign: f64, w: [f64; 4]) -> Act {
     let pick = |t: f64, w: f64| {
         let dir = if w < 0.0 { -sign } else { sign };
         if t * dir > 0.0 {
@@ -30,9 +30,10 @@ fn scaled(base: &Act, s: f64, sign: f64, w: (f64, f64, f64)) -> Act {
         }
     };
     Act {
-        t_p0: pick(base.t_p0, w.0),
-        t_p2: pick(base.t_p2, w.1),
-        t_p4: pick(base.t_p4, w.2),
+        t_p0: pick(base.t_p0, w[0]),
+        t_p2: pick(base.t_p2, w[1]),
+        t_p3: pick(base.t_p3, w[2]),
+        t_p4: pick(base.t_p4, w[3]),
         ..*base
     }
 }
@@ -49,8 +50,8 @@ impl Plant {
     }
 
     /// Traction limit of the driven axle: traction control scales the
-    /// actuators driving it through the gearbox (a P4 e-axle's own axle is
-    /// limited when its request is clamped).
+    /// actuators driving it, through the gearbox and a P3 (a P4 e-axle's own
+    /// axle is limited when its request is clamped).
     #[inline(always)]
     pub(super) fn traction_limit(&self, pre: &Prep, ctx: &Ctx, grade_sc: (f64, f64), x: &mut Scaled) -> bool {
         let r = self.body.wheel_radius_m;
@@ -63,6 +64,7 @@ impl Plant {
                     t_e: base.t_e * s,
                     t_p0: base.t_p0 * s,
                     t_p2: base.t_p2 * s,
+                    t_p3: base.t_p3 * s,
                     ..base
                 };
                 let ev = self.evaluate(pre, ctx, &a);
@@ -76,6 +78,7 @@ impl Plant {
             x.act.t_e *= p.s;
             x.act.t_p0 *= p.s;
             x.act.t_p2 *= p.s;
+            x.act.t_p3 *= p.s;
             x.ev = p.ev;
             return true;
         }
@@ -108,7 +111,7 @@ impl Plant {
         let mut avail_dis = avail_dis_of(dis_w);
         let avail_chg = blim.charge_w + p_dcdc_in + p_hv_extra;
         let mut limited = false;
-        let w = (x.ev.w_p0, x.ev.w_p2, x.ev.w_p4);
+        let w = [x.ev.w_p0, x.ev.w_p2, x.ev.w_p3, x.ev.w_p4];
         if x.ev.p_motors() > avail_dis {
             let mut base = x.act;
             let probe = |base: &Act, s: f64, avail: f64| {

@@ -18,6 +18,9 @@ pub(super) struct Limits {
     pub w_p0_now: f64,
     pub l0: TorqueLimits,
     pub l2: TorqueLimits,
+    /// P3 shaft speed at the start (tied to the wheels), rad/s.
+    pub w_p3_now: f64,
+    pub l3: TorqueLimits,
     /// P4 shaft speed at the start (tied to the wheels), rad/s.
     pub w_p4_now: f64,
     pub l4: TorqueLimits,
@@ -51,6 +54,13 @@ impl Plant {
             .as_ref()
             .map(|m| m.limits_with(&st.p2, s.w_in, pre.p2_shared))
             .unwrap_or_default();
+        let (w_p3_now, l3) = match &self.p3 {
+            Some(p) => {
+                let w = s.v / self.body.wheel_radius_m * p.ratio;
+                (w, p.motor.limits_with(&st.p3, w, pre.p3_shared))
+            }
+            None => (0.0, TorqueLimits::default()),
+        };
         let (w_p4_now, l4) = match &self.p4 {
             Some(p) => {
                 let w = s.v / self.body.wheel_radius_m * p.ratio;
@@ -74,6 +84,8 @@ impl Plant {
             w_p0_now,
             l0,
             l2,
+            w_p3_now,
+            l3,
             w_p4_now,
             l4,
             blk,

@@ -134,6 +134,10 @@ impl Plant {
         row[col::P4_SPEED_RPM] = ev.w_p4 / RPM;
         row[col::P4_ELEC_POWER_W] = ev.p_el_p4;
         row[col::P4_REQ_TORQUE_NM] = fin(o.p4_torque_req_nm);
+        row[col::P3_TORQUE_NM] = ev.t_p3;
+        row[col::P3_SPEED_RPM] = ev.w_p3 / RPM;
+        row[col::P3_ELEC_POWER_W] = ev.p_el_p3;
+        row[col::P3_REQ_TORQUE_NM] = fin(o.p3_torque_req_nm);
         trace.row(k, &row);
     }
 }

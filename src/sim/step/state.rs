@@ -34,6 +34,7 @@ pub struct State {
     pub th: ThermalState,
     pub p0: MotorState,
     pub p2: MotorState,
+    pub p3: MotorState,
     pub p4: MotorState,
     pub bat: BatteryState,
     pub deficit12_j: f64,
@@ -72,6 +73,9 @@ impl State {
             },
             p2: MotorState {
                 peak_budget_s: p.p2.as_ref().map(|m| m.peak_time_s).unwrap_or(0.0),
+            },
+            p3: MotorState {
+                peak_budget_s: p.p3.as_ref().map(|m| m.motor.peak_time_s).unwrap_or(0.0),
             },
             p4: MotorState {
                 peak_budget_s: p.p4.as_ref().map(|m| m.motor.peak_time_s).unwrap_or(0.0),

@@ -14,7 +14,9 @@
 //!   below 4 kW and above 50 %), giving that power plus a charge power below
 //!   55 % SOC, at a speed rising with it; MG2 gives the rest at the ring;
 //! * P2+P4: as P2, with 40 % of the wheel request on the e-axle while the
-//!   engine is off (driving and braking).
+//!   engine is off (driving and braking);
+//! * P3 (with or without P0, P2, P4): as P2, with the gearbox machine's
+//!   wheel torque on the P3 (half of it when there is a P2 too).
 
 use emsc::hcu::{Controller, HcuInputs, HcuOutputs, Mode};
 use emsc::sim::Plant;
@@ -36,6 +38,9 @@ pub struct TestConfig {
     pub min_on_s: f64,
     /// The P4 e-axle's ratio; 0 without one.
     pub p4_ratio: f64,
+    /// The P3's ratio to the wheels; 0 without one.
+    pub p3_ratio: f64,
+    pub has_p2: bool,
     /// Share of the engine torque a power split's planetary hands the ring.
     pub ring_share: f64,
 }
@@ -43,7 +48,7 @@ pub struct TestConfig {
 impl TestConfig {
     pub fn for_plant(p: &Plant) -> TestConfig {
         let belt = p.p0.as_ref().map(|x| x.belt_ratio).unwrap_or(1.0);
-        let (p_on, v_on) = match p.p2.as_ref() {
+        let (p_on, v_on) = match p.p2.as_ref().or(p.p3.as_ref().map(|m| &m.motor)) {
             // Up to ~45 % of the P2 peak power in EV, EV below 60 km/h.
             Some(m) => {
                 let c = &m.peak_motoring;
@@ -69,6 +74,8 @@ impl TestConfig {
             soc_target: 0.5,
             min_on_s: 5.0,
             p4_ratio: p.p4.as_ref().map(|x| x.ratio).unwrap_or(0.0),
+            p3_ratio: p.p3.as_ref().map(|x| x.ratio).unwrap_or(0.0),
+            has_p2: p.p2.is_some(),
             ring_share: p.planetary.map(|g| g.ring_share()).unwrap_or(0.0),
         }
     }
@@ -226,7 +233,19 @@ impl Controller for TestController {
                     };
                 }
             }
-            Architecture::P2 | Architecture::P4 | Architecture::P0p2 | Architecture::P2p4 | Architecture::P0p2p4 => {
+            Architecture::P2
+            | Architecture::P4
+            | Architecture::P0p2
+            | Architecture::P2p4
+            | Architecture::P0p2p4
+            | Architecture::P3
+            | Architecture::P0p3
+            | Architecture::P2p3
+            | Architecture::P0p2p3
+            | Architecture::P3p4
+            | Architecture::P0p3p4
+            | Architecture::P2p3p4
+            | Architecture::P0p2p3p4 => {
                 let c = &self.cfg;
                 let p_req = i.wheel_power_req_w;
                 let want_on = p_req > c.p_on_w || i.v_mps > c.v_on_mps || i.soc < c.soc_low || i.kickdown;
@@ -281,6 +300,26 @@ impl Controller for TestController {
             let t4 = (0.4 * req / r4).clamp(i.p4_torque_min_nm, i.p4_torque_max_nm);
             o.p4_torque_req_nm = t4;
             o.p2_torque_req_nm -= t4 * r4 / ratio;
+        }
+        let r3 = self.cfg.p3_ratio;
+        if r3 > 0.0 {
+            // The gearbox machine's wheel torque on the P3: all of it, or half
+            // with a P2; in neutral the P3 alone drives while the engine is off.
+            let share = if self.cfg.has_p2 { 0.5 } else { 1.0 };
+            let t_w = if ratio > 0.0 {
+                o.p2_torque_req_nm * ratio
+            } else if !o.engine_on_req {
+                req
+            } else {
+                0.0
+            };
+            let t3 = (share * t_w / r3).clamp(i.p3_torque_min_nm, i.p3_torque_max_nm);
+            o.p3_torque_req_nm = t3;
+            if !self.cfg.has_p2 {
+                o.p2_torque_req_nm = 0.0;
+            } else if ratio > 0.0 {
+                o.p2_torque_req_nm -= t3 * r3 / ratio;
+            }
         }
     }
 }
