@@ -7,6 +7,7 @@ mod gap_support;
 
 mod alloc;
 mod behaviour_bev_awd;
+mod behaviour_p0p3;
 mod behaviour_p2p4;
 mod behaviour_power_split;
 mod behaviour_series;

@@ -8,7 +8,7 @@ use emsc::sim::trace::col;
 use emsc::sim::RoadLoadSet;
 use std::fmt::Write;
 
-const VEHICLES: [&str; 9] = [
+const VEHICLES: [&str; 10] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
@@ -18,6 +18,7 @@ const VEHICLES: [&str; 9] = [
     "series_rex",
     "prius_c_split",
     "bev_awd",
+    "p0p3_phev",
 ];
 
 /// Round every float of a JSON value to 3 decimals (stable snapshots).
@@ -118,7 +119,7 @@ fn traces_of_every_vehicle_on_nedc_and_wltc() {
 fn consumption_is_plausible_for_each_class() {
     // (vehicle, cycle, CO2 g/km range, electric kWh/100 km range) from the default SOC.
     type Range = (f64, f64);
-    let cases: [(&str, &str, Range, Range); 16] = [
+    let cases: [(&str, &str, Range, Range); 18] = [
         ("v1_p0_mhev", "nedc", (110.0, 160.0), (-2.0, 2.0)),
         ("v1_p0_mhev", "wltc3b", (120.0, 175.0), (-2.0, 2.0)),
         ("v2_p0p2_phev", "nedc", (0.0, 60.0), (8.0, 20.0)),
@@ -132,6 +133,10 @@ fn consumption_is_plausible_for_each_class() {
         // A 2.1 t SUV from 90 % SOC: all-electric on both cycles.
         ("p2p4_phev", "nedc", (0.0, 60.0), (12.0, 24.0)),
         ("p2p4_phev", "wltc3b", (0.0, 80.0), (14.0, 27.0)),
+        // The same SUV with its machine on the gearbox output: electric on the
+        // NEDC, the engine only in the WLTC's extra-high phase.
+        ("p0p3_phev", "nedc", (0.0, 60.0), (12.0, 24.0)),
+        ("p0p3_phev", "wltc3b", (0.0, 80.0), (14.0, 27.0)),
         // A city car from 90 % SOC: a BEV until its range extender starts.
         ("series_rex", "nedc", (0.0, 0.0), (10.0, 18.0)),
         ("series_rex", "wltc3b", (0.0, 0.0), (11.0, 20.0)),

@@ -11,7 +11,7 @@ use emsc::vehicle::spec::VehicleSpec;
 use test_controller::TestController;
 
 pub const REFERENCE: [&str; 3] = ["v1_p0_mhev", "v2_p0p2_phev", "v3_p2_phev"];
-pub const ALL: [&str; 9] = [
+pub const ALL: [&str; 10] = [
     "v1_p0_mhev",
     "v2_p0p2_phev",
     "v3_p2_phev",
@@ -21,6 +21,7 @@ pub const ALL: [&str; 9] = [
     "series_rex",
     "prius_c_split",
     "bev_awd",
+    "p0p3_phev",
 ];
 
 pub fn spec(stem: &str) -> VehicleSpec {
