@@ -11,10 +11,15 @@
 //! 3. split values: Levenberg–Marquardt on the power residual of the steps
 //!    where the replica's engine state is the log's (the power is smooth,
 //!    piecewise linear, in them);
-//! 4. decision values again: Nelder–Mead (argmin) from the scanned point.
+//! 4. decision values again: Nelder–Mead (argmin) from the scanned point;
+//! 5. settling: a decision value the runs do not pin (its cost stays flat
+//!    over part of its range) is moved, within that flat part, towards its
+//!    anchor: for a table cell the prior scaled by how the table's pinned
+//!    cells moved, for a param its prior. Where the data cannot tell, a
+//!    table keeps its prior's shape instead of where the search wandered.
 //!
 //! The result is never worse than the prior on the fitting runs: the best
-//! point seen is kept.
+//! point seen is kept (settling may give up at most [`SETTLE_COST`] of it).
 
 use super::free::{calibration, table_span, Free, Target};
 use super::log_inputs::LogRun;
@@ -537,6 +542,72 @@ fn plateau(pb: &Problem, x: &[f64], best: &Score, i: usize) -> (f64, f64) {
     (a, b)
 }
 
+/// A plausible range narrower than this share of the scan range pins its
+/// value: its table's other cells follow how it moved.
+pub const PINNED_SHARE: f64 = 0.2;
+/// How much cost settling may give up on the fitting runs (0.05 % of the
+/// decisions): a simpler calibration that fits within it is preferred.
+pub const SETTLE_COST: f64 = 0.0005;
+
+/// Where settling moves decision value `i` to, if the runs allow: a table
+/// cell's prior times the median ratio fitted / prior of its table's pinned
+/// cells (1 without any), a param's prior.
+fn anchors(pb: &Problem, x: &[f64], plausible: &[Option<(f64, f64)>]) -> Vec<f64> {
+    let ratio = |table: usize| -> f64 {
+        let mut r: Vec<f64> = (0..x.len())
+            .filter(|&j| matches!(pb.free[j].target, Target::Cell { table: t, .. } if t == table))
+            .filter_map(|j| {
+                let (a, b) = plausible[j]?;
+                let (lo, hi) = pb.span_of(&pb.free[j]);
+                let prior = pb.free[j].prior;
+                ((b - a) <= PINNED_SHARE * (hi - lo) && prior.abs() > 1e-12).then(|| x[j] / prior)
+            })
+            .collect();
+        if r.is_empty() {
+            return 1.0;
+        }
+        r.sort_by(f64::total_cmp);
+        let n = r.len();
+        if n % 2 == 1 {
+            r[n / 2]
+        } else {
+            0.5 * (r[n / 2 - 1] + r[n / 2])
+        }
+    };
+    pb.free
+        .iter()
+        .map(|f| match f.target {
+            Target::Cell { table, .. } => f.prior * ratio(table),
+            Target::Param(_) => f.prior,
+        })
+        .collect()
+}
+
+/// Settling (step 5 of the module's list): each unpinned decision value in
+/// turn goes to its anchor clamped into its plausible range, kept when the
+/// cost stays within [`SETTLE_COST`] of the search's best.
+fn settle(pb: &Problem, x: &mut [f64], best: &mut Score, decision: &[usize]) {
+    let plausible: Vec<Option<(f64, f64)>> = (0..x.len())
+        .map(|i| decision.contains(&i).then(|| plateau(pb, x, best, i)))
+        .collect();
+    let anchor = anchors(pb, x, &plausible);
+    let limit = best.cost() + SETTLE_COST;
+    for &i in decision {
+        let Some((a, b)) = plausible[i] else { continue };
+        let to = anchor[i].clamp(a, b);
+        if (to - x[i]).abs() <= 1e-12 * x[i].abs().max(1.0) {
+            continue;
+        }
+        let mut xn = x.to_vec();
+        xn[i] = to;
+        let s = pb.score(&xn);
+        if s.cost() <= limit {
+            x[i] = to;
+            *best = s;
+        }
+    }
+}
+
 /// Run the whole search from the priors.
 pub fn search(pb: &Problem) -> Found {
     let mut x: Vec<f64> = pb.free.iter().map(|f| f.prior).collect();
@@ -551,6 +622,7 @@ pub fn search(pb: &Problem) -> Found {
     fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
     refine(pb, &mut x, &mut best, &decision);
     fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
+    settle(pb, &mut x, &mut best, &decision);
     // Never worse than the prior on the fitting runs (resetting weak split
     // values can lose what the others gained around them).
     if best.cost() > prior.cost() {

@@ -261,6 +261,27 @@ fn v2_round_trip() {
     assert!(hi.starts.median_abs_s.unwrap() <= 1.0 && hi.stops.median_abs_s.unwrap() <= 1.0);
     let aim = value(r, "soc_aim");
     assert!((aim / 12.0 - 1.0).abs() <= 0.05, "soc_aim {aim}");
+    // The threshold map's visited cells against the truth's (0.85 × the
+    // prior): within 5 % or 2 km/h. The cells the runs do not pin follow
+    // the pinned ones (settling); without it 4 of the 12 were.
+    let cells: Vec<_> = r
+        .values
+        .iter()
+        .filter(|v| v.name.starts_with("v_hyb[") && v.role != Role::Unidentified)
+        .collect();
+    let close = cells
+        .iter()
+        .filter(|v| (v.fitted - 0.85 * v.prior).abs() <= (0.05 * 0.85 * v.prior).max(2.0))
+        .count();
+    eprintln!(
+        "{stem}: {close} of {} visited v_hyb cells within 5 % or 2 km/h",
+        cells.len()
+    );
+    assert!(
+        cells.len() >= 12 && close >= 7,
+        "{close} of {} v_hyb cells",
+        cells.len()
+    );
     co2_within_1_pct(stem, &found.text, &truth, &marked, &hold);
 }
 
