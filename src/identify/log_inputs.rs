@@ -20,6 +20,8 @@ use crate::sim::Plant;
 pub const RUNNING_SHARE_OF_IDLE: f64 = 0.5;
 /// Half-width of the centred difference that gives the acceleration, s.
 const ACCEL_HALF_WINDOW_S: f64 = 1.0;
+/// A logged accelerator pedal above this (fraction) counts as pressed.
+const PEDAL_PRESSED: f64 = 0.005;
 
 /// One run ready for open-loop replay.
 #[derive(Clone, Debug)]
@@ -192,6 +194,13 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
     }
     let t_amb = run.get(Channel::AmbientTemp);
     let logged_gear = run.get(Channel::Gear);
+    let logged_pedal = run.get(Channel::AccelPedal);
+    if logged_pedal.is_some() {
+        assumed.push(
+            "driver's request: from the logged accelerator pedal over the vehicle's pedal map while it is pressed, from the road load and the acceleration while it is released"
+                .into(),
+        );
+    }
     if reads(read, "user_mode") {
         assumed.push("user_mode: not logged, Hybrid (0) throughout".into());
     }
@@ -218,13 +227,22 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
     for k in 0..n {
         let vk = v[k].max(0.0);
         let road = body.road_forces(vk, grade[k]).total();
-        let trq_req = (body.m_eq_kg * a[k] + if vk > 0.05 || a[k] > 0.0 { road } else { 0.0 }) * r;
+        let rebuilt = (body.m_eq_kg * a[k] + if vk > 0.05 || a[k] > 0.0 { road } else { 0.0 }) * r;
         let w_wheel = vk.max(1.0) / r;
         let full_load = plant.pedal_torque_nm.min(plant.pedal_power_w / w_wheel).max(1.0);
-        let pedal = if trq_req > 0.0 {
-            (trq_req / full_load).min(1.0).sqrt()
-        } else {
-            0.0
+        // A logged pedal gives the driver's traction request as the plant's
+        // driver makes it (full load × pedal², the losses included); released,
+        // the request is the braking or coasting the road load implies.
+        let pressed = logged_pedal.map(|p| p[k]).filter(|&p| p > PEDAL_PRESSED);
+        let trq_req = match (logged_pedal, pressed) {
+            (Some(_), Some(p)) => full_load * p.min(1.0) * p.min(1.0),
+            (Some(_), None) => rebuilt.min(0.0),
+            (None, _) => rebuilt,
+        };
+        let pedal = match pressed {
+            Some(p) => p.min(1.0),
+            None if logged_pedal.is_none() && trq_req > 0.0 => (trq_req / full_load).min(1.0).sqrt(),
+            None => 0.0,
         };
         let brake_pedal = if trq_req < 0.0 && plant.brake_capacity_nm > 0.0 {
             (-trq_req / plant.brake_capacity_nm).min(1.0)
@@ -258,7 +276,13 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
         // traction, under it in braking (as the plant's driver ends up
         // asking in closed loop, compensating the losses).
         let eta = gb.eff_total(gear).clamp(0.5, 1.0);
-        let trq_req = if trq_req > 0.0 { trq_req / eta } else { trq_req * eta };
+        let trq_req = if pressed.is_some() {
+            trq_req
+        } else if trq_req > 0.0 {
+            trq_req / eta
+        } else {
+            trq_req * eta
+        };
         let eng = plant.engine.as_ref();
         let w_e = if engine_on[k] { n_eng[k] } else { w_in.max(idle) };
         // Without any SOC (not read by the strategy, nor loggable) the

@@ -40,10 +40,12 @@ pub enum Channel {
     /// A measured auxiliary (e.g. heater + A/C) electrical load, W: a known input.
     AuxPower,
     Gear,
+    /// Accelerator pedal position, fraction (0 released, 1 floored).
+    AccelPedal,
 }
 
 impl Channel {
-    pub const ALL: [Channel; 17] = [
+    pub const ALL: [Channel; 18] = [
         Channel::Speed,
         Channel::Elevation,
         Channel::Grade,
@@ -61,6 +63,7 @@ impl Channel {
         Channel::CabinTemp,
         Channel::AuxPower,
         Channel::Gear,
+        Channel::AccelPedal,
     ];
 
     pub fn name(self) -> &'static str {
@@ -82,6 +85,7 @@ impl Channel {
             Channel::CabinTemp => "cabin_temp",
             Channel::AuxPower => "aux_power",
             Channel::Gear => "gear",
+            Channel::AccelPedal => "accel_pedal",
         }
     }
 
@@ -157,6 +161,7 @@ impl Channel {
             Channel::MotorTorque => TORQUE,
             Channel::CoolantTemp | Channel::AmbientTemp | Channel::BatteryTemp | Channel::CabinTemp => T,
             Channel::Gear => ONE,
+            Channel::AccelPedal => SOC,
         }
     }
 

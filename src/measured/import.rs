@@ -179,7 +179,7 @@ fn plausible(c: Channel) -> Option<(f64, f64, &'static str, f64)> {
         Channel::BatteryCurrent => (-2000.0, 2000.0, "A", 1.0),
         Channel::BatteryVoltage => (0.0, 1000.0, "V", 1.0),
         Channel::BatteryPower => (-500e3, 500e3, "kW", 1e-3),
-        Channel::Soc => (0.0, 1.0, "%", 100.0),
+        Channel::Soc | Channel::AccelPedal => (0.0, 1.0, "%", 100.0),
         Channel::EngineSpeed => (
             0.0,
             10000.0 * std::f64::consts::PI / 30.0,

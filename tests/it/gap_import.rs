@@ -168,6 +168,8 @@ fn every_unit_of_the_catalogue_converts_to_si() {
         ("coolant_temp", "degF", "", 212.0, 100.0),
         ("coolant_temp", "°C", "", 90.0, 90.0),
         ("soc", "%", "", 55.0, 0.55),
+        ("accel_pedal", "%", "", 40.0, 0.4),
+        ("accel_pedal", "1", "", 0.25, 0.25),
         ("grade", "%", "", 100.0, std::f64::consts::FRAC_PI_4),
         ("elevation", "ft", "", 1000.0, 304.8),
     ];

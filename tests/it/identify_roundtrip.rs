@@ -388,3 +388,64 @@ fn co2_within_1_pct(stem: &str, identified: &str, truth: &str, prior: &str, hold
         );
     }
 }
+
+/// The V3 round trip with the accelerator pedal logged: the replay takes
+/// the driver's traction request from it (over the vehicle's pedal map)
+/// instead of rebuilding it from the speed, so the request carries the
+/// driver's reaction to the powertrain's transients that the speed log
+/// hides. The stops lose their bias and the hysteresis factor moves
+/// towards the truth's, though not to it (docs/identify.md).
+#[test]
+fn v3_round_trip_with_the_pedal_logged() {
+    let truth = truth();
+    let fit: Vec<Run> = FIT
+        .iter()
+        .enumerate()
+        .map(|(i, s)| measured_with_pedal(&truth, s, 11 + i as u64))
+        .collect();
+    let hold: Vec<Run> = HOLDOUT
+        .iter()
+        .enumerate()
+        .map(|(i, s)| measured_with_pedal(&truth, s, 101 + i as u64))
+        .collect();
+    let st = setup(&marked(), DT_FIT, 50.0);
+    let found = identify::identify(&Input {
+        setup: &st,
+        fit: &fit,
+        holdout: &hold,
+        held_windows: &[],
+        held_steps: &[],
+    })
+    .unwrap_or_else(|e| panic!("{e:?}"));
+    let r = &found.report;
+    for v in &r.values {
+        eprintln!(
+            "pedal: {:<28} {:>8.3} -> {:>8.3} {:?} {:?}",
+            v.name, v.prior, v.fitted, v.role, v.plausible
+        );
+    }
+    let hi = r.holdout_identified.as_ref().unwrap();
+    eprintln!(
+        "pedal: holdout {:?} starts {:?} stops {:?}",
+        (
+            r.holdout_prior.as_ref().unwrap().engine_on_agreement,
+            hi.engine_on_agreement
+        ),
+        hi.starts,
+        hi.stops
+    );
+    assert!(r.assumptions.iter().any(|a| a.contains("accelerator pedal")));
+    assert!(
+        hi.engine_on_agreement >= 0.98,
+        "held-out agreement {}",
+        hi.engine_on_agreement
+    );
+    // What the pedal brings: the stops are no longer early on average
+    // (−0.5 s from the speed alone), and the hysteresis factor comes out
+    // above the whole range that fits as well without it (0.60–0.67; the
+    // truth's is 0.8).
+    let bias = hi.stops.mean_s.expect("stops matched");
+    assert!(bias.abs() < 0.3, "stops {bias:+.2} s off on average");
+    let k_hys = value(r, "k_hys");
+    assert!(k_hys > 0.67, "k_hys {k_hys}");
+}

@@ -257,11 +257,21 @@ pub fn measured_for(stem: &str, truth: &str, s: &Spec, seed: u64) -> Run {
 /// [`measured_for`] with the truth's own vehicle (e.g. one with a physical
 /// effect the model's file lacks).
 pub fn measured_with(vehicle: Vehicle, truth: &str, s: &Spec, seed: u64) -> Run {
+    measured_logging(vehicle, truth, s, seed, false)
+}
+
+/// [`measured`] with the accelerator pedal logged too (the mean over each
+/// second, like the other channels, without noise).
+pub fn measured_with_pedal(truth: &str, s: &Spec, seed: u64) -> Run {
+    measured_logging(vehicle_of(V3), truth, s, seed, true)
+}
+
+fn measured_logging(vehicle: Vehicle, truth: &str, s: &Spec, seed: u64, pedal: bool) -> Run {
     let st = setup_with_vehicle(vehicle, truth, DT_TRUTH, s.soc0_pct);
     let cyc = cycle_of(s).resample(DT_TRUTH).unwrap();
     let r = simulate(&st.plant, &cyc, &mut st.controller(), &SimOptions::default());
     let tr = &r.trace;
-    let cols = [
+    let mut cols = vec![
         "speed_kmh",
         "engine_speed_rpm",
         "soc_pct",
@@ -270,7 +280,11 @@ pub fn measured_with(vehicle: Vehicle, truth: &str, s: &Spec, seed: u64) -> Run 
         "coolant_temp_c",
         "fuel_rate_gps",
     ];
-    let noise = [0.2, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+    let mut noise = vec![0.2, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+    if pedal {
+        cols.push("pedal");
+        noise.push(0.0);
+    }
     let data: Vec<&[f64]> = cols.iter().map(|c| tr.by_name(c).unwrap()).collect();
     let mut rng = Rng(seed);
     let mut csv = format!("time_s,{}\n", cols.join(","));
@@ -283,7 +297,7 @@ pub fn measured_with(vehicle: Vehicle, truth: &str, s: &Spec, seed: u64) -> Run 
         // one-step torque transients at every cycle second, and bias every
         // integral of the current).
         let (a, b) = (k.saturating_sub(every / 2), (k + every / 2).min(n));
-        for (i, (d, sd)) in data.iter().zip(noise).enumerate() {
+        for (i, (d, &sd)) in data.iter().zip(&noise).enumerate() {
             let mean = d[a..b].iter().sum::<f64>() / (b - a) as f64;
             // The fuel meter's own noise is left out (and draws nothing,
             // so the other channels keep their noise sequence).
@@ -292,6 +306,14 @@ pub fn measured_with(vehicle: Vehicle, truth: &str, s: &Spec, seed: u64) -> Run 
         }
         csv.push('\n');
     }
-    let map = columns::parse("v3_truth.ron", MAP).unwrap();
+    let map_text = if pedal {
+        MAP.replace(
+            "\n])",
+            "\n  (channel: accel_pedal, column: \"pedal\", unit: \"1\"),\n])",
+        )
+    } else {
+        MAP.to_string()
+    };
+    let map = columns::parse("v3_truth.ron", &map_text).unwrap();
     import_text(s.name, &format!("{}.csv", s.name), &csv, &map, DT_FIT).unwrap()
 }
