@@ -52,18 +52,11 @@ fn blend_regen(plant: &Plant, i: &crate::hcu::HcuInputs, o: &HcuOutputs) -> [f64
     let (mut t_p0, mut t_p2) = (o.p0_torque_req_nm, o.p2_torque_req_nm);
     let (mut t_p3, mut t_p4) = (o.p3_torque_req_nm, o.p4_torque_req_nm);
     let req = i.wheel_torque_req_nm;
-    let past_gearbox = plant.p3.is_some() || plant.p4.is_some();
-    if !(req < 0.0 && (i.ratio_total > 0.0 || past_gearbox)) {
+    if !(req < 0.0 && (i.ratio_total > 0.0 || plant.past_gearbox())) {
         return [t_p0, t_p2, t_p3, t_p4];
     }
     let r = plant.body.wheel_radius_m;
-    let w_m = if plant.p2.is_some() {
-        i.p2_speed_radps
-    } else if plant.p3.is_some() {
-        i.p3_speed_radps
-    } else {
-        i.p0_speed_radps
-    };
+    let w_m = plant.regen_window_speed(i.p2_speed_radps, i.p3_speed_radps, i.p0_speed_radps);
     let share = plant
         .brakes
         .regen_fraction(-req / (r * plant.body.m_eq_kg), i.v_mps, w_m);

@@ -70,6 +70,33 @@ impl GearedMachine {
             t_nm * self.ratio / self.gear_eff
         }
     }
+
+    /// Machine torque and its wheel torque for request `t_req` at the
+    /// step's start speed `v_mps`: a request of exactly 0 means no current,
+    /// and the machine drags.
+    #[inline(always)]
+    pub fn torques(&self, t_req: f64, v_mps: f64, wheel_radius_m: f64) -> (f64, f64) {
+        let t = if t_req == 0.0 {
+            -self.motor.drag_nm(v_mps / wheel_radius_m * self.ratio)
+        } else {
+            t_req
+        };
+        (t, self.wheel_torque_nm(t))
+    }
+
+    /// Shaft speed, mechanical and electrical power for torque `t` (request
+    /// `t_req`; none drawn at zero current) at the step's mean wheel speed `w_w`.
+    #[inline(always)]
+    pub fn powers(&self, t: f64, t_req: f64, w_w: f64) -> (f64, f64, f64) {
+        let w = w_w * self.ratio;
+        let p_mech = t * w;
+        let p_el = if t_req == 0.0 {
+            0.0
+        } else {
+            self.motor.electrical_power_w(w, t, p_mech)
+        };
+        (w, p_mech, p_el)
+    }
 }
 
 /// A power split's planetary gear set: engine on the carrier, MG1 (the `p0`
@@ -340,6 +367,24 @@ impl Plant {
             pair,
             p3: self.p3.is_some(),
             p4: self.p4.is_some(),
+        }
+    }
+
+    /// A machine past the gearbox (P3, P4): it can recuperate in neutral.
+    pub fn past_gearbox(&self) -> bool {
+        self.p3.is_some() || self.p4.is_some()
+    }
+
+    /// The machine speed a regeneration window by motor speed reads, from
+    /// the speeds of the P2, P3 and P0 shafts: the first machine present.
+    #[inline(always)]
+    pub fn regen_window_speed(&self, w_p2: f64, w_p3: f64, w_p0: f64) -> f64 {
+        if self.p2.is_some() {
+            w_p2
+        } else if self.p3.is_some() {
+            w_p3
+        } else {
+            w_p0
         }
     }
 

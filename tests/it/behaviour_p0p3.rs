@@ -6,7 +6,7 @@
 //! shift's charge and the SOC holds; at full load the P3 boosts. Each
 //! strategy check is shown to reject a strategy that gets it wrong.
 
-use crate::common::vehicles::{mutant, passes_and_rejects, run_vm, RunOpts};
+use crate::common::vehicles::{mutant, passes_and_rejects, run_vm, time_to_110, RunOpts};
 use emsc::diag::SourceFile;
 use emsc::sim::trace::col;
 use emsc::sim::RoadLoadSet;
@@ -19,6 +19,19 @@ const ETA_P3: f64 = 0.96 * 0.98;
 
 fn wltc() -> emsc::cycle::Cycle {
     emsc::cycle::bundled("wltc3b").unwrap()
+}
+
+/// Charge sustaining: WLTC from 15 % SOC.
+fn cs_wltc(s: Option<&SourceFile>) -> emsc::sim::SimResult {
+    run_vm(
+        STEM,
+        s,
+        &wltc(),
+        &RunOpts {
+            soc0: Some(0.15),
+            ..Default::default()
+        },
+    )
 }
 
 /// Wheel torque of the P3 for machine torque `t`.
@@ -134,15 +147,7 @@ fn e_drive_is_the_p3_alone_and_it_recuperates() {
 #[test]
 fn the_p0_starts_the_engine_while_the_p3_drives() {
     let check = |s: Option<&SourceFile>| -> Result<String, String> {
-        let r = run_vm(
-            STEM,
-            s,
-            &wltc(),
-            &RunOpts {
-                soc0: Some(0.15),
-                ..Default::default()
-            },
-        );
+        let r = cs_wltc(s);
         let t = &r.trace;
         let (crank, t0, req, whl) = (
             t.column(col::ENGINE_CRANKING),
@@ -184,15 +189,7 @@ fn the_p0_starts_the_engine_while_the_p3_drives() {
 /// A shift cuts the engine's torque through the box, not the P3's.
 #[test]
 fn shifts_do_not_cut_the_p3() {
-    let r = run_vm(
-        STEM,
-        None,
-        &wltc(),
-        &RunOpts {
-            soc0: Some(0.15),
-            ..Default::default()
-        },
-    );
+    let r = cs_wltc(None);
     let t = &r.trace;
     let (f, t3, t3_req, te, te_req) = (
         t.column(col::SHIFT_FACTOR),
@@ -223,15 +220,7 @@ fn shifts_do_not_cut_the_p3() {
 #[test]
 fn charge_sustaining_holds_soc_with_the_p3_charging() {
     let check = |s: Option<&SourceFile>| -> Result<String, String> {
-        let r = run_vm(
-            STEM,
-            s,
-            &wltc(),
-            &RunOpts {
-                soc0: Some(0.15),
-                ..Default::default()
-            },
-        );
+        let r = cs_wltc(s);
         let sm = &r.summary;
         let t = &r.trace;
         let (on, t3, soc) = (
@@ -274,31 +263,7 @@ fn charge_sustaining_holds_soc_with_the_p3_charging() {
 /// cannot give, so the car gets to 110 km/h sooner than without the boost.
 #[test]
 fn the_p3_boosts_at_full_load() {
-    let t: Vec<f64> = (0..=60).map(f64::from).collect();
-    let v: Vec<f64> = t
-        .iter()
-        .map(|&t| if t < 20.0 { 50.0 } else { (50.0 + 18.0 * (t - 20.0)).min(150.0) } / 3.6)
-        .collect();
-    let cyc = emsc::cycle::Cycle::from_speed_trace("kickdown", t, v);
-    let o = RunOpts {
-        soc0: Some(0.3),
-        ..Default::default()
-    };
-    let time_to = |s: Option<&SourceFile>| -> (f64, f64) {
-        let r = run_vm(STEM, s, &cyc, &o);
-        let tr = &r.trace;
-        let (time, v, on, t3) = (
-            tr.column(col::TIME_S),
-            tr.column(col::SPEED_KMH),
-            tr.column(col::ENGINE_ON),
-            tr.column(col::P3_TORQUE_NM),
-        );
-        let k = (0..v.len()).find(|&k| v[k] >= 110.0).expect("never reached 110 km/h");
-        let boost = (0..k)
-            .filter(|&j| time[j] > 21.0 && on[j] > 0.5 && t3[j] > 20.0)
-            .count();
-        (time[k] - 20.0, boost as f64 * 0.1)
-    };
+    let time_to = |s: Option<&SourceFile>| time_to_110(STEM, s, col::P3_TORQUE_NM);
     let (with, boost_s) = time_to(None);
     let (without, none_s) = time_to(Some(&mutant(
         STEM,

@@ -4,7 +4,7 @@
 //! shifts, and every run's energy balance closes with it. Each check is
 //! shown to reject a strategy that gets that behaviour wrong.
 
-use crate::common::vehicles::{mutant, passes_and_rejects, run_vm, RunOpts};
+use crate::common::vehicles::{mutant, passes_and_rejects, run_vm, time_to_110, RunOpts};
 use emsc::diag::SourceFile;
 use emsc::sim::trace::col;
 
@@ -175,32 +175,7 @@ fn shifts_do_not_interrupt_the_e_axle() {
 /// axle: the car is no slower with it, and only a little faster.
 #[test]
 fn the_rear_axle_boosts_at_full_load() {
-    // A target the car cannot follow: 50 km/h, then +5 m/s² to 150 km/h.
-    let t: Vec<f64> = (0..=60).map(f64::from).collect();
-    let v: Vec<f64> = t
-        .iter()
-        .map(|&t| if t < 20.0 { 50.0 } else { (50.0 + 18.0 * (t - 20.0)).min(150.0) } / 3.6)
-        .collect();
-    let cyc = emsc::cycle::Cycle::from_speed_trace("kickdown", t, v);
-    let o = RunOpts {
-        soc0: Some(0.3),
-        ..Default::default()
-    };
-    let time_to = |s: Option<&SourceFile>| -> (f64, f64) {
-        let r = run_vm(STEM, s, &cyc, &o);
-        let tr = &r.trace;
-        let (time, v, on, t4) = (
-            tr.column(col::TIME_S),
-            tr.column(col::SPEED_KMH),
-            tr.column(col::ENGINE_ON),
-            tr.column(col::P4_TORQUE_NM),
-        );
-        let k = (0..v.len()).find(|&k| v[k] >= 110.0).expect("never reached 110 km/h");
-        let boost = (0..k)
-            .filter(|&j| time[j] > 21.0 && on[j] > 0.5 && t4[j] > 20.0)
-            .count();
-        (time[k] - 20.0, boost as f64 * 0.1)
-    };
+    let time_to = |s: Option<&SourceFile>| time_to_110(STEM, s, col::P4_TORQUE_NM);
     let (with, boost_s) = time_to(None);
     let (without, none_s) = time_to(Some(&mutant(
         STEM,

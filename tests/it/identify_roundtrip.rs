@@ -16,18 +16,19 @@ fn value(r: &identify::Report, name: &str) -> f64 {
         .fitted
 }
 
-#[test]
-fn v3_round_trip() {
+/// The V3 case: the marked strategy identified on the truth's four fitting
+/// runs, judged on the two held out (returned too), each logged by `measure`.
+fn identify_v3(measure: fn(&str, &Spec, u64) -> Run) -> (identify::Identified, Vec<Run>) {
     let truth = truth();
     let fit: Vec<Run> = FIT
         .iter()
         .enumerate()
-        .map(|(i, s)| measured(&truth, s, 11 + i as u64))
+        .map(|(i, s)| measure(&truth, s, 11 + i as u64))
         .collect();
     let hold: Vec<Run> = HOLDOUT
         .iter()
         .enumerate()
-        .map(|(i, s)| measured(&truth, s, 101 + i as u64))
+        .map(|(i, s)| measure(&truth, s, 101 + i as u64))
         .collect();
     let st = setup(&marked(), DT_FIT, 50.0);
     let found = identify::identify(&Input {
@@ -38,6 +39,13 @@ fn v3_round_trip() {
         held_steps: &[],
     })
     .unwrap_or_else(|e| panic!("{e:?}"));
+    (found, hold)
+}
+
+#[test]
+fn v3_round_trip() {
+    let truth = truth();
+    let (found, hold) = identify_v3(measured);
     let r = &found.report;
     // `EMSC_REPORT_DIR=…` keeps the HTML report of this case for a look.
     if let Some(dir) = std::env::var_os("EMSC_REPORT_DIR") {
@@ -397,26 +405,7 @@ fn co2_within_1_pct(stem: &str, identified: &str, truth: &str, prior: &str, hold
 /// towards the truth's, though not to it (docs/identify.md).
 #[test]
 fn v3_round_trip_with_the_pedal_logged() {
-    let truth = truth();
-    let fit: Vec<Run> = FIT
-        .iter()
-        .enumerate()
-        .map(|(i, s)| measured_with_pedal(&truth, s, 11 + i as u64))
-        .collect();
-    let hold: Vec<Run> = HOLDOUT
-        .iter()
-        .enumerate()
-        .map(|(i, s)| measured_with_pedal(&truth, s, 101 + i as u64))
-        .collect();
-    let st = setup(&marked(), DT_FIT, 50.0);
-    let found = identify::identify(&Input {
-        setup: &st,
-        fit: &fit,
-        holdout: &hold,
-        held_windows: &[],
-        held_steps: &[],
-    })
-    .unwrap_or_else(|e| panic!("{e:?}"));
+    let (found, _) = identify_v3(measured_with_pedal);
     let r = &found.report;
     for v in &r.values {
         eprintln!(

@@ -122,17 +122,11 @@ impl Plant {
     #[inline(always)]
     pub(super) fn blend_regen(&self, belt: f64, s: &Start, lim: &Limits, req: f64, act: &mut Act) {
         // In neutral only a machine past the gearbox (P3, P4) can recuperate.
-        if !(req < 0.0 && (s.ratio > 0.0 || self.p3.is_some() || self.p4.is_some())) {
+        if !(req < 0.0 && (s.ratio > 0.0 || self.past_gearbox())) {
             return;
         }
         let r = self.body.wheel_radius_m;
-        let w_m = if self.p2.is_some() {
-            s.w_in
-        } else if self.p3.is_some() {
-            lim.w_p3_now
-        } else {
-            lim.w_p0_now
-        };
+        let w_m = self.regen_window_speed(s.w_in, lim.w_p3_now, lim.w_p0_now);
         let share = self.brakes.regen_fraction(-req / (r * self.body.m_eq_kg), s.v, w_m);
         let k0 = if act.coupled { belt * s.ratio } else { 0.0 };
         let mut neg = act.t_p0.min(0.0) * k0 + act.t_p2.min(0.0) * s.ratio;

@@ -171,30 +171,10 @@ impl Plant {
 
         let t_gb = self.gearbox.to_wheel(c.gear, t_in);
         let r = self.body.wheel_radius_m;
-        // The e-axle adds at its wheels; at zero current its machine drags.
-        let (t_p4, t_w4) = match &self.p4 {
-            Some(p) => {
-                let t = if zero_current(a.t_p4) {
-                    -p.motor.drag_nm(c.v / r * p.ratio)
-                } else {
-                    a.t_p4
-                };
-                (t, p.wheel_torque_nm(t))
-            }
-            None => (0.0, 0.0),
-        };
-        // A P3 adds on the gearbox's axle, past the gearbox (a shift does not cut it).
-        let (t_p3, t_w3) = match &self.p3 {
-            Some(p) => {
-                let t = if zero_current(a.t_p3) {
-                    -p.motor.drag_nm(c.v / r * p.ratio)
-                } else {
-                    a.t_p3
-                };
-                (t, p.wheel_torque_nm(t))
-            }
-            None => (0.0, 0.0),
-        };
+        // The e-axle adds at its wheels, a P3 on the gearbox's axle past the
+        // gearbox (a shift does not cut either); at zero current they drag.
+        let (t_p4, t_w4) = self.p4.as_ref().map_or((0.0, 0.0), |p| p.torques(a.t_p4, c.v, r));
+        let (t_p3, t_w3) = self.p3.as_ref().map_or((0.0, 0.0), |p| p.torques(a.t_p3, c.v, r));
         let t_axle = if self.p3.is_some() { t_gb + t_w3 } else { t_gb };
         let t_w = if self.p4.is_some() { t_axle + t_w4 } else { t_axle };
         let t_fric = Brakes::friction_torque_nm(c.req_nm, t_w, self.brake_capacity_nm);
@@ -270,23 +250,11 @@ impl Plant {
             }
         }
         if let Some(p) = &self.p3 {
-            ev.w_p3 = w_w * p.ratio;
-            ev.p_mech_p3 = t_p3 * ev.w_p3;
-            ev.p_el_p3 = if zero_current(a.t_p3) {
-                0.0
-            } else {
-                p.motor.electrical_power_w(ev.w_p3, t_p3, ev.p_mech_p3)
-            };
+            (ev.w_p3, ev.p_mech_p3, ev.p_el_p3) = p.powers(t_p3, a.t_p3, w_w);
             ev.t_p3 = t_p3;
         }
         if let Some(p) = &self.p4 {
-            ev.w_p4 = w_w * p.ratio;
-            ev.p_mech_p4 = t_p4 * ev.w_p4;
-            ev.p_el_p4 = if zero_current(a.t_p4) {
-                0.0
-            } else {
-                p.motor.electrical_power_w(ev.w_p4, t_p4, ev.p_mech_p4)
-            };
+            (ev.w_p4, ev.p_mech_p4, ev.p_el_p4) = p.powers(t_p4, a.t_p4, w_w);
             ev.t_p4 = t_p4;
         }
         if t_crank_p0 > 0.0 {

@@ -169,3 +169,37 @@ pub fn passes_and_rejects(
         }
     }
 }
+
+/// A target the car cannot follow: 50 km/h for 20 s, then +5 m/s² to 150 km/h.
+pub fn full_load_from_50() -> emsc::cycle::Cycle {
+    let t: Vec<f64> = (0..=60).map(f64::from).collect();
+    let v: Vec<f64> = t
+        .iter()
+        .map(|&t| if t < 20.0 { 50.0 } else { (50.0 + 18.0 * (t - 20.0)).min(150.0) } / 3.6)
+        .collect();
+    emsc::cycle::Cycle::from_speed_trace("kickdown", t, v)
+}
+
+/// On [`full_load_from_50`] from 30 % SOC: seconds from 50 to 110 km/h, and
+/// the seconds before that with the engine on and the machine whose torque
+/// is trace column `boost_col` above 20 N·m (boosting).
+pub fn time_to_110(stem: &str, strategy: Option<&SourceFile>, boost_col: usize) -> (f64, f64) {
+    use emsc::sim::trace::col;
+    let o = RunOpts {
+        soc0: Some(0.3),
+        ..Default::default()
+    };
+    let r = run_vm(stem, strategy, &full_load_from_50(), &o);
+    let tr = &r.trace;
+    let (time, v, on, tm) = (
+        tr.column(col::TIME_S),
+        tr.column(col::SPEED_KMH),
+        tr.column(col::ENGINE_ON),
+        tr.column(boost_col),
+    );
+    let k = (0..v.len()).find(|&k| v[k] >= 110.0).expect("never reached 110 km/h");
+    let boost = (0..k)
+        .filter(|&j| time[j] > 21.0 && on[j] > 0.5 && tm[j] > 20.0)
+        .count();
+    (time[k] - 20.0, boost as f64 * 0.1)
+}
