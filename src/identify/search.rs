@@ -585,13 +585,13 @@ fn anchors(pb: &Problem, x: &[f64], plausible: &[Option<(f64, f64)>]) -> Vec<f64
 
 /// Settling (step 5 of the module's list): each unpinned decision value in
 /// turn goes to its anchor clamped into its plausible range, kept when the
-/// cost stays within [`SETTLE_COST`] of the search's best.
-fn settle(pb: &Problem, x: &mut [f64], best: &mut Score, decision: &[usize]) {
-    let plausible: Vec<Option<(f64, f64)>> = (0..x.len())
-        .map(|i| decision.contains(&i).then(|| plateau(pb, x, best, i)))
-        .collect();
+/// cost stays within [`SETTLE_COST`] of the search's best. Returns the
+/// plausible ranges at `x` when nothing moved (they are then still valid).
+fn settle(pb: &Problem, x: &mut [f64], best: &mut Score, decision: &[usize]) -> Option<Vec<Option<(f64, f64)>>> {
+    let plausible = plausible_ranges(pb, x, best, decision);
     let anchor = anchors(pb, x, &plausible);
     let limit = best.cost() + SETTLE_COST;
+    let mut moved = false;
     for &i in decision {
         let Some((a, b)) = plausible[i] else { continue };
         let to = anchor[i].clamp(a, b);
@@ -604,8 +604,17 @@ fn settle(pb: &Problem, x: &mut [f64], best: &mut Score, decision: &[usize]) {
         if s.cost() <= limit {
             x[i] = to;
             *best = s;
+            moved = true;
         }
     }
+    (!moved).then_some(plausible)
+}
+
+/// The plausible range of each decision value at `x` (`None` for the others).
+fn plausible_ranges(pb: &Problem, x: &[f64], best: &Score, decision: &[usize]) -> Vec<Option<(f64, f64)>> {
+    (0..x.len())
+        .map(|i| decision.contains(&i).then(|| plateau(pb, x, best, i)))
+        .collect()
 }
 
 /// Run the whole search from the priors.
@@ -622,16 +631,15 @@ pub fn search(pb: &Problem) -> Found {
     fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
     refine(pb, &mut x, &mut best, &decision);
     fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
-    settle(pb, &mut x, &mut best, &decision);
+    let mut settled = settle(pb, &mut x, &mut best, &decision);
     // Never worse than the prior on the fitting runs (resetting weak split
     // values can lose what the others gained around them).
     if best.cost() > prior.cost() {
         x = pb.free.iter().map(|f| f.prior).collect();
         best = prior;
+        settled = None;
     }
-    let plausible = (0..x.len())
-        .map(|i| decision.contains(&i).then(|| plateau(pb, &x, &best, i)))
-        .collect();
+    let plausible = settled.unwrap_or_else(|| plausible_ranges(pb, &x, &best, &decision));
     let evaluations = *pb.evaluations.borrow();
     Found {
         x,

@@ -5,29 +5,16 @@
 //! share; both axles recuperate; and the second machine and its mass cost
 //! energy against the single-motor car it is built from.
 
-use crate::common::vehicles::{mutant, passes_and_rejects, run_vm, RunOpts};
+use crate::common::vehicles::{mutant, passes_and_rejects, run_bundled, run_vm, RunOpts};
 use emsc::sim::trace::col;
-use emsc::sim::RoadLoadSet;
 
 const STEM: &str = "bev_awd";
 const RPM: f64 = std::f64::consts::PI / 30.0;
 
 #[test]
 fn the_energy_balance_closes_and_it_follows_the_cycles() {
-    for (cycle, rl) in [
-        ("nedc", RoadLoadSet::Nedc),
-        ("wltc3b", RoadLoadSet::Wltp),
-        ("us06", RoadLoadSet::Wltp),
-    ] {
-        let r = run_vm(
-            STEM,
-            None,
-            &emsc::cycle::bundled(cycle).unwrap(),
-            &RunOpts {
-                road_load: rl,
-                ..Default::default()
-            },
-        );
+    for cycle in ["nedc", "wltc3b", "us06"] {
+        let r = run_bundled(STEM, cycle, None);
         let s = &r.summary;
         println!(
             "{cycle}: {:.2} kWh/100 km, audit {:.1e}, {:.3} of {:.3} km",

@@ -6,10 +6,9 @@
 //! shift's charge and the SOC holds; at full load the P3 boosts. Each
 //! strategy check is shown to reject a strategy that gets it wrong.
 
-use crate::common::vehicles::{mutant, passes_and_rejects, run_vm, time_to_110, RunOpts};
+use crate::common::vehicles::{mutant, passes_and_rejects, run_bundled, run_vm, time_to_110, RunOpts};
 use emsc::diag::SourceFile;
 use emsc::sim::trace::col;
-use emsc::sim::RoadLoadSet;
 
 const STEM: &str = "p0p3_phev";
 /// The P3's ratio to the wheels (`p3.ratio` × the final drive; the strategy's `i_p3`).
@@ -45,22 +44,13 @@ fn p3_wheel(t: f64) -> f64 {
 
 #[test]
 fn it_follows_the_cycles_and_the_balance_closes() {
-    for (cycle, rl, soc0) in [
-        ("nedc", RoadLoadSet::Nedc, None),
-        ("wltc3b", RoadLoadSet::Wltp, None),
-        ("wltc3b", RoadLoadSet::Wltp, Some(0.15)),
-        ("us06", RoadLoadSet::Wltp, Some(0.15)),
+    for (cycle, soc0) in [
+        ("nedc", None),
+        ("wltc3b", None),
+        ("wltc3b", Some(0.15)),
+        ("us06", Some(0.15)),
     ] {
-        let r = run_vm(
-            STEM,
-            None,
-            &emsc::cycle::bundled(cycle).unwrap(),
-            &RunOpts {
-                road_load: rl,
-                soc0,
-                ..Default::default()
-            },
-        );
+        let r = run_bundled(STEM, cycle, soc0);
         let s = &r.summary;
         println!(
             "{cycle} from {:.0} %: CO2 {:.1} g/km, {:.2} kWh/100 km, max speed error {:.2} km/h, audit {:.1e}, P3 loss {:?} kJ",

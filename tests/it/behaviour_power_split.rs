@@ -5,10 +5,9 @@
 //! road log (normal operation) its engine-on share and battery power range
 //! against the car's.
 
-use crate::common::vehicles::{mutant, passes_and_rejects, run_vm, RunOpts};
+use crate::common::vehicles::{mutant, passes_and_rejects, run_bundled, run_vm, RunOpts};
 use emsc::diag::SourceFile;
 use emsc::sim::trace::col;
-use emsc::sim::RoadLoadSet;
 
 const STEM: &str = "prius_c_split";
 const ZS: f64 = 30.0;
@@ -32,16 +31,8 @@ fn willis_error(t: &emsc::sim::trace::Trace) -> f64 {
 
 #[test]
 fn willis_holds_every_step_and_the_energy_balance_closes() {
-    for (cycle, rl) in [("nedc", RoadLoadSet::Nedc), ("wltc3b", RoadLoadSet::Wltp)] {
-        let r = run_vm(
-            STEM,
-            None,
-            &emsc::cycle::bundled(cycle).unwrap(),
-            &RunOpts {
-                road_load: rl,
-                ..Default::default()
-            },
-        );
+    for cycle in ["nedc", "wltc3b"] {
+        let r = run_bundled(STEM, cycle, None);
         let s = &r.summary;
         let w = willis_error(&r.trace);
         println!(

@@ -3,9 +3,8 @@
 //! 3 decimals) as insta snapshots, plus class plausibility of CO2 and
 //! electric consumption. Review a change here like a change of results.
 
-use crate::common::vehicles::{run_vm, RunOpts};
+use crate::common::vehicles::run_bundled;
 use emsc::sim::trace::col;
-use emsc::sim::RoadLoadSet;
 use std::fmt::Write;
 
 const VEHICLES: [&str; 10] = [
@@ -82,20 +81,7 @@ fn decimated(t: &emsc::sim::trace::Trace) -> String {
 }
 
 fn run(stem: &str, cycle: &str) -> emsc::sim::SimResult {
-    let rl = if cycle == "nedc" {
-        RoadLoadSet::Nedc
-    } else {
-        RoadLoadSet::Wltp
-    };
-    run_vm(
-        stem,
-        None,
-        &emsc::cycle::bundled(cycle).unwrap(),
-        &RunOpts {
-            road_load: rl,
-            ..Default::default()
-        },
-    )
+    run_bundled(stem, cycle, None)
 }
 
 #[test]

@@ -124,6 +124,23 @@ pub fn run_vm(
     )
 }
 
+/// Vehicle `stem` with its own strategy over bundled cycle `cycle`, from
+/// `soc0` (the file's initial SOC when `None`), with the road-load set the
+/// cycle's regulation uses (the NEDC's for `nedc`, else the WLTP's).
+pub fn run_bundled(stem: &str, cycle: &str, soc0: Option<f64>) -> emsc::sim::SimResult {
+    let road_load = if cycle == "nedc" {
+        emsc::sim::RoadLoadSet::Nedc
+    } else {
+        emsc::sim::RoadLoadSet::Wltp
+    };
+    let o = RunOpts {
+        road_load,
+        soc0,
+        ..Default::default()
+    };
+    run_vm(stem, None, &emsc::cycle::bundled(cycle).unwrap(), &o)
+}
+
 /// Engine on while slower than `v_kmh` and not kicking down: (count of steps, first time).
 pub fn engine_on_below(t: &emsc::sim::trace::Trace, v_kmh: f64) -> (usize, Option<f64>) {
     let (on, v, kd, time) = (
