@@ -10,6 +10,9 @@ use serde::Serialize;
 /// Steps within this time of a logged engine start or stop are left out
 /// of the agreement (their timing is reported separately), s.
 pub const GUARD_S: f64 = 1.0;
+/// Half-width of the window around a logged gear change that the power
+/// comparison leaves out, s.
+pub const SHIFT_GUARD_S: f64 = 1.0;
 /// A replica start/stop further than this from a logged one does not match it, s.
 pub const MATCH_WINDOW_S: f64 = 10.0;
 /// The machines' power is compared as centred moving averages over this
@@ -150,10 +153,31 @@ pub fn smooth(x: &[f64], dt: f64, out: &mut Vec<f64>) {
 
 /// Steps within ±[`GUARD_S`] of a start or stop in `on`.
 pub fn near_transitions(on: &[bool], dt: f64) -> Vec<bool> {
-    let n = on.len();
-    let guard = (GUARD_S / dt).round() as usize;
+    let edges: Vec<usize> = transitions(on, true)
+        .into_iter()
+        .chain(transitions(on, false))
+        .collect();
+    near_steps(&edges, on.len(), dt, GUARD_S)
+}
+
+/// Steps within ±[`SHIFT_GUARD_S`] of a gear change in `log`. A log sample
+/// that straddles a shift holds the mean of two gears' torque and speed and
+/// the shift's interruption, which the replay (one gear per sample) cannot
+/// split. Spread over a run that error is noise to a smooth split value,
+/// but a threshold on the split (a regen cut-off speed) whose value lies
+/// near a downshift speed is pulled to where cutting the power hides it.
+pub fn near_shifts(log: &LogRun) -> Vec<bool> {
+    let n = log.n();
+    let edges: Vec<usize> = (1..n)
+        .filter(|&k| log.inputs[k].gear != log.inputs[k - 1].gear)
+        .collect();
+    near_steps(&edges, n, log.dt_s, SHIFT_GUARD_S)
+}
+
+fn near_steps(edges: &[usize], n: usize, dt: f64, guard_s: f64) -> Vec<bool> {
+    let guard = (guard_s / dt).round() as usize;
     let mut near = vec![false; n];
-    for k in transitions(on, true).into_iter().chain(transitions(on, false)) {
+    for &k in edges {
         near[k.saturating_sub(guard)..(k + guard + 1).min(n)]
             .iter_mut()
             .for_each(|x| *x = true);
@@ -204,6 +228,10 @@ pub struct Tally {
     trq_n: usize,
     /// (samples, agree, logged on) per cell, speed-major.
     cells: Vec<(usize, usize, usize)>,
+    /// Leave the samples around gear changes out of the power comparison
+    /// (see [`near_shifts`]; the search sets it when it places a split
+    /// threshold).
+    pub shift_guard: bool,
 }
 
 impl Default for Tally {
@@ -230,6 +258,7 @@ impl Default for Tally {
             trq_sq_ref: 0.0,
             trq_n: 0,
             cells: vec![(0, 0, 0); (SPEED_EDGES_KMH.len() + 1) * (POWER_EDGES_KW.len() + 1)],
+            shift_guard: false,
         }
     }
 }
@@ -264,8 +293,14 @@ impl Tally {
         // 5 s averages over the counted steps only (a held-out step's power
         // must not reach a counted step's average).
         let (mut ours, mut theirs) = (Vec::new(), Vec::new());
+        let shifting = if self.shift_guard {
+            near_shifts(log)
+        } else {
+            vec![false; n]
+        };
+        let power_counts = |k: usize| counts(k) && !shifting[k];
         if let Some(mp) = &log.machine_power_w {
-            let w: Vec<f64> = (0..n).map(|k| counts(k) as u8 as f64).collect();
+            let w: Vec<f64> = (0..n).map(|k| power_counts(k) as u8 as f64).collect();
             let (mut den, mut a, mut b) = (Vec::new(), Vec::new(), Vec::new());
             smooth(&w, dt, &mut den);
             let pick = |x: &[f64]| -> Vec<f64> { (0..n).map(|k| x[k] * w[k]).collect() };
@@ -284,10 +319,12 @@ impl Tally {
             let (m_on, r_on) = (log.engine_on[k], d.engine_on[k]);
             if let Some(mp) = &log.machine_power_w {
                 self.has_power = true;
-                let e = ours[k] - theirs[k];
-                self.sq_err += e * e;
-                self.sq_ref += theirs[k] * theirs[k];
-                self.power_n += 1;
+                if power_counts(k) {
+                    let e = ours[k] - theirs[k];
+                    self.sq_err += e * e;
+                    self.sq_ref += theirs[k] * theirs[k];
+                    self.power_n += 1;
+                }
                 let a = Class::of(i.v_mps, m_on, mp[k]) as usize;
                 let b = Class::of(i.v_mps, r_on, d.machine_power_w[k]) as usize;
                 self.confusion[a][b] += 1;

@@ -31,7 +31,7 @@ use crate::hcu::Calibration;
 use crate::sema::hir::Program;
 use crate::setup::Vehicle;
 use crate::sim::Plant;
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 
 /// Weight of the relative power error against the disagreement share.
 pub const POWER_WEIGHT: f64 = 0.25;
@@ -86,6 +86,9 @@ pub struct Problem<'a> {
     pub masks: Vec<Option<Vec<bool>>>,
     bufs: RefCell<Vec<Decisions>>,
     pub evaluations: RefCell<usize>,
+    /// The cost leaves the samples around gear changes out of the power
+    /// comparison (set when a split threshold is among the free values).
+    guard_shifts: Cell<bool>,
 }
 
 impl<'a> Problem<'a> {
@@ -114,6 +117,7 @@ impl<'a> Problem<'a> {
             masks,
             bufs: RefCell::new(bufs),
             evaluations: RefCell::new(0),
+            guard_shifts: Cell::new(false),
         }
     }
 
@@ -132,6 +136,7 @@ impl<'a> Problem<'a> {
         let mut vm = self.vm_at(x)?;
         let mut bufs = self.bufs.borrow_mut();
         let mut t = Tally::for_cost();
+        t.shift_guard = self.guard_shifts.get();
         for (i, log) in self.runs.iter().enumerate() {
             replay(&mut vm, self.plant, log, &mut bufs[i]);
             t.add_with(log, &bufs[i], self.masks[i].as_deref(), true);
@@ -620,9 +625,10 @@ fn plausible_ranges(pb: &Problem, x: &[f64], best: &Score, decision: &[usize]) -
 /// Run the whole search from the priors.
 pub fn search(pb: &Problem) -> Found {
     let mut x: Vec<f64> = pb.free.iter().map(|f| f.prior).collect();
+    let mut roles = probe(pb, &x);
+    pb.guard_shifts.set(roles.contains(&Role::SplitThreshold));
     let prior = pb.score(&x);
     let mut best = prior;
-    let mut roles = probe(pb, &x);
     let mut std_error = vec![f64::INFINITY; x.len()];
     let decision: Vec<usize> = (0..x.len())
         .filter(|&i| matches!(roles[i], Role::Decision | Role::SplitThreshold))

@@ -369,6 +369,13 @@ fn v1_round_trip() {
         },
     ];
     let found = round_trip(stem, &marked, &truth, &fit, &hold);
+    // The regen cut-off speed (truth 15 km/h) lies near a downshift (2 → 1
+    // at 15.5 km/h in these runs), where a 1 Hz sample mixes two gears and
+    // the shift's interruption: 18.1 km/h, not within 5 %. Before the
+    // search left the samples around gear changes out of the power
+    // comparison for split thresholds it was 23.7 km/h.
+    let v_regen = value(&found.report, "v_regen_min");
+    assert!((v_regen - 15.0).abs() < 3.5, "v_regen_min {v_regen}");
     let boost = found.report.values.iter().find(|v| v.name == "pedal_boost").unwrap();
     assert_eq!((boost.role, boost.fitted), (Role::Unidentified, boost.prior));
     co2_within_1_pct(stem, &found.text, &truth, &marked, &hold);
