@@ -14,6 +14,9 @@ struct RunOutput {
     #[serde(flatten)]
     summary: Summary,
     checks: Checks,
+    /// With `--cs-correction`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cs_correction: Option<crate::sim::cs_correction::CsCorrection>,
 }
 
 /// Every schema: (file name under `docs/schema/`, its JSON text).

@@ -67,6 +67,12 @@ pub struct RunArgs {
     /// modes, cumulative fuel and battery energy) and its summary.
     #[arg(long, value_name = "FILE.html")]
     pub report: Option<std::path::PathBuf>,
+    /// Also correct the charge-sustaining CO2 to a zero battery balance by
+    /// the regulations' series method: the same cycle from the start SOC
+    /// and ±1, ±2 points, CO2 regressed on the battery energy per km
+    /// (docs/wltp.md, "Battery balance").
+    #[arg(long)]
+    pub cs_correction: bool,
     /// Report an energy audit that does not close (residual over 0.5 %) as a
     /// warning instead of failing the run.
     #[arg(long)]
@@ -106,6 +112,12 @@ pub fn main(a: RunArgs) -> ExitCode {
     let plant = &setup.plant;
     let mut vm = setup.controller();
     let ctrl: &mut dyn Controller = &mut vm;
+    if a.cs_correction && plant.battery.is_none() {
+        return report(miette::miette!(
+            help = "the correction moves CO2 along the battery balance; a car without a traction battery has none",
+            "--cs-correction: vehicle `{name}` has no traction battery"
+        ));
+    }
     if a.procedure == Procedure::WltpOvc {
         return wltp_ovc(&a, &name, spec, plant, cycle, ctrl);
     }
@@ -141,10 +153,23 @@ pub fn main(a: RunArgs) -> ExitCode {
     }
     let r = sim.finish();
     let checks = r.summary.checks();
+    let correction = if a.cs_correction {
+        match cs_correction(setup, cycle, ctrl, r.summary.soc_start_pct) {
+            Ok(c) => Some(c),
+            Err(e) => return report(e),
+        }
+    } else {
+        None
+    };
     let out = match a.format {
-        Format::Text => r.summary.to_text(),
+        Format::Text => r.summary.to_text() + &correction.as_ref().map(|c| c.to_text()).unwrap_or_default(),
         Format::Json => match emsc::app::run::summary_json(&r) {
-            Ok(v) => serde_json::to_string_pretty(&v).unwrap_or_default() + "\n",
+            Ok(mut v) => {
+                if let (Some(c), Some(m)) = (&correction, v.as_object_mut()) {
+                    m.insert("cs_correction".into(), serde_json::to_value(c).unwrap_or_default());
+                }
+                serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
+            }
             Err(e) => return report(e),
         },
     };
@@ -178,6 +203,22 @@ pub fn main(a: RunArgs) -> ExitCode {
         return ExitCode::from(1);
     }
     ExitCode::SUCCESS
+}
+
+/// The series method's correction of a run from displayed SOC `soc0_pct`.
+fn cs_correction(
+    setup: &emsc::setup::Setup,
+    cycle: &emsc::cycle::Cycle,
+    ctrl: &mut dyn Controller,
+    soc0_pct: f64,
+) -> miette::Result<emsc::sim::cs_correction::CsCorrection> {
+    let sampled = cycle.resample(setup.compiled.chunk.dt_s)?;
+    emsc::sim::cs_correction::cs_correction(&setup.plant, &sampled, ctrl, soc0_pct).map_err(|e| {
+        miette::miette!(
+            help = "--cs-correction needs a vehicle with a traction battery whose balance the start SOC moves",
+            "--cs-correction: {e}"
+        )
+    })
 }
 
 /// `--procedure wltp-ovc`: the CD and CS tests, the report on stdout, the page with `--report`.
@@ -217,7 +258,16 @@ fn wltp_ovc(
             Err(e) => return report(miette::miette!("cannot write report `{}`: {e}", path.display())),
         }
     }
-    let rep = run.report;
+    let mut rep = run.report;
+    if a.cs_correction {
+        let corrected = cycle.resample(a.dt).map_err(miette::Report::from).and_then(|c| {
+            rep.correct_cs(&plant, &c, ctrl)
+                .map_err(|e| miette::miette!("--cs-correction: {e}"))
+        });
+        if let Err(e) = corrected {
+            return report(e);
+        }
+    }
     let out = match a.format {
         Format::Text => rep.to_text(),
         Format::Json => serde_json::to_string_pretty(&rep).unwrap_or_default() + "\n",

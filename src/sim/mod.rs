@@ -19,6 +19,7 @@
 
 pub mod audit;
 pub mod checks;
+pub mod cs_correction;
 pub mod effects;
 
 pub mod plant;

@@ -78,6 +78,8 @@ pub struct OvcReport {
     pub cd_range_km: f64,
     /// Distance driven before the engine first ran, km (equivalent all-electric range).
     pub electric_range_km: f64,
+    /// Displayed SOC the charge-sustaining test starts from, %.
+    pub cs_soc_start_pct: f64,
     pub cs_co2_g_per_km: f64,
     pub cs_fuel_l_per_100km: f64,
     pub cs_battery_kwh: f64,
@@ -85,6 +87,13 @@ pub struct OvcReport {
     pub weighted_co2_g_per_km: f64,
     pub weighted_electric_wh_per_km: f64,
     pub utility_factor_formula: String,
+    /// With `--cs-correction`: the CS test corrected to zero battery
+    /// balance by the series method (`cs_correction`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cs_correction: Option<super::cs_correction::CsCorrection>,
+    /// The weighted CO2 with the corrected CS figure in place of the raw one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub weighted_co2_corrected_g_per_km: Option<f64>,
 }
 
 /// Run the procedure with at most `max_cycles` CD cycles (including the confirmation cycle).
@@ -217,6 +226,7 @@ pub fn ovc_procedure_traced(
         cd_range_km: cd_cycles.iter().map(|c| c.distance_km).sum(),
         cd_test: cycles,
         electric_range_km,
+        cs_soc_start_pct: 100.0 * soc_cs,
         cs_co2_g_per_km: cs_co2,
         cs_fuel_l_per_100km: s.fuel_l_per_100km,
         cs_battery_kwh: cs.trace.column(col::BATTERY_ENERGY_USED_KWH).last().copied().unwrap_or(0.0),
@@ -226,6 +236,8 @@ pub fn ovc_procedure_traced(
         utility_factor_formula: format!(
             "UF(d) = 1 - exp(-sum_i c_i (d/{UF_DN_KM} km)^i), c = {UF_COEFFS:?} (EU 2017/1151 Annex XXI Sub-Annex 8 App. 5)"
         ),
+        cs_correction: None,
+        weighted_co2_corrected_g_per_km: None,
     };
     Ok(OvcRun {
         report,
@@ -236,6 +248,23 @@ pub fn ovc_procedure_traced(
 }
 
 impl OvcReport {
+    /// Correct the CS test to zero battery balance by the series method
+    /// (the CS test's cycle `cycle` from its start SOC and ±1, ±2 points)
+    /// and weight the corrected figure in.
+    pub fn correct_cs(
+        &mut self,
+        plant: &Plant,
+        cycle: &crate::cycle::SampledCycle,
+        controller: &mut dyn Controller,
+    ) -> Result<(), super::cs_correction::CsCorrectionError> {
+        let c = super::cs_correction::cs_correction(plant, cycle, controller, self.cs_soc_start_pct)?;
+        let cs_share = 1.0 - self.uf_sum;
+        self.weighted_co2_corrected_g_per_km =
+            Some(self.weighted_co2_g_per_km + cs_share * (c.co2_corrected_g_per_km - self.cs_co2_g_per_km));
+        self.cs_correction = Some(c);
+        Ok(())
+    }
+
     pub fn to_text(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
@@ -292,6 +321,10 @@ impl OvcReport {
             self.weighted_electric_wh_per_km
         );
         let _ = writeln!(s, "  {}", self.utility_factor_formula);
+        if let (Some(c), Some(w)) = (&self.cs_correction, self.weighted_co2_corrected_g_per_km) {
+            s += &c.to_text();
+            let _ = writeln!(s, "  UF-weighted CO2, CS corrected  {w:8.1} g/km");
+        }
         s
     }
 }

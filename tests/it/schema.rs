@@ -77,6 +77,19 @@ fn run_outputs_follow_their_schemas() {
         "json",
     ]);
     assert_valid("run_wltp_ovc.schema.json", &ovc);
+    let corrected = emsc(&[
+        "run",
+        "vehicles/v3_p2_phev.ron",
+        "--cycle",
+        "nedc",
+        "--soc0",
+        "13",
+        "--cs-correction",
+        "--format",
+        "json",
+    ]);
+    assert!(corrected["cs_correction"]["co2_corrected_g_per_km"].is_number());
+    assert_valid("run.schema.json", &corrected);
     // A schema that says nothing would pass anything: it names the fields.
     let schema = std::fs::read_to_string(dir().join("run.schema.json")).unwrap();
     for f in ["co2_g_per_km", "energy_audit", "checks", "time_share", "phases"] {

@@ -57,3 +57,110 @@ fn v2_procedure_runs_and_is_consistent() {
         + (1.0 - r.uf_sum) * r.cs_co2_g_per_km;
     assert!((w - r.weighted_co2_g_per_km).abs() < 1e-9);
 }
+
+/// The series method (docs/wltp.md, "Battery balance"): V3's CS NEDC from
+/// 13 %, which charges the battery, corrected to zero balance.
+#[test]
+fn cs_correction_moves_the_co2_along_the_battery_balance_to_zero() {
+    use emsc::sim::cs_correction::{cs_correction, CsCorrectionError};
+    let (v, src) = vehicle_and_strategy("v3_p2_phev");
+    let mut vm = compile(&v, &src, 0.1);
+    let opts = emsc::sim::PlantOptions {
+        road_load: emsc::sim::RoadLoadSet::Nedc,
+        ..Default::default()
+    };
+    let plant = emsc::sim::Plant::from_spec(&v.spec, &opts).unwrap();
+    let cycle = emsc::cycle::bundled("nedc").unwrap().resample(0.1).unwrap();
+    let c = cs_correction(&plant, &cycle, &mut vm, 13.0).unwrap();
+    print!("{}", c.to_text());
+    // The run's own figure is the plain run's.
+    let own = emsc::sim::simulate(&plant.with_initial_soc(0.13), &cycle, &mut vm, &Default::default());
+    assert_eq!(c.co2_uncorrected_g_per_km, own.summary.co2_g_per_km);
+    assert!((c.ec_dc_wh_per_km - 10.0 * own.summary.elec_kwh_per_100km).abs() < 1e-12);
+    // From 13 % the strategy charges towards its aim: corrected lower.
+    assert!(c.ec_dc_wh_per_km < 0.0 && c.co2_corrected_g_per_km < c.co2_uncorrected_g_per_km);
+    // A battery Wh cannot come cheaper than the engine's best point makes
+    // it (202 g/kWh, 3.16 g CO2 per g diesel: 0.64 g CO2 per Wh), nor cost
+    // more than three times that through machine and battery.
+    let best = 0.202 * 3.16;
+    assert!((best..3.0 * best).contains(&-c.k_co2), "K_CO2 {}", c.k_co2);
+    // Zero balance lies between the series' nearest charging and
+    // discharging tests, and so does its CO2.
+    assert!(c.straddles_zero && c.r2 > 0.99, "{c:?}");
+    let charged = c
+        .series
+        .iter()
+        .filter(|p| p.ec_dc_wh_per_km <= 0.0)
+        .max_by(|a, b| a.ec_dc_wh_per_km.total_cmp(&b.ec_dc_wh_per_km))
+        .unwrap();
+    let drawn = c
+        .series
+        .iter()
+        .filter(|p| p.ec_dc_wh_per_km > 0.0)
+        .min_by(|a, b| a.ec_dc_wh_per_km.total_cmp(&b.ec_dc_wh_per_km))
+        .unwrap();
+    assert!(
+        drawn.co2_g_per_km < c.co2_corrected_g_per_km && c.co2_corrected_g_per_km < charged.co2_g_per_km,
+        "{} not between {} and {}",
+        c.co2_corrected_g_per_km,
+        drawn.co2_g_per_km,
+        charged.co2_g_per_km
+    );
+    // V1's 0.15 kWh battery: ±2 points move its balance too little for a
+    // slope, and it says so instead of dividing by almost nothing.
+    let (v1, src1) = vehicle_and_strategy("v1_p0_mhev");
+    let mut vm1 = compile(&v1, &src1, 0.1);
+    let p1 = emsc::sim::Plant::from_spec(&v1.spec, &Default::default()).unwrap();
+    let wltc = emsc::cycle::bundled("wltc3b").unwrap().resample(0.1).unwrap();
+    let e = cs_correction(&p1, &wltc, &mut vm1, 50.0).unwrap_err();
+    assert!(matches!(e, CsCorrectionError::FlatSeries { .. }), "{e}");
+}
+
+#[test]
+fn cs_correction_of_the_ovc_procedure_weights_the_corrected_cs_test() {
+    let (v, src) = vehicle_and_strategy("v3_p2_phev");
+    let mut vm = compile(&v, &src, 0.5);
+    let plant = emsc::sim::Plant::from_spec(&v.spec, &Default::default())
+        .unwrap()
+        .with_initial_soc(1.0);
+    let cycle = emsc::cycle::bundled("wltc3b").unwrap();
+    let mut r = ovc_procedure(&plant, &cycle, &mut vm, 0.5, None, 10).unwrap();
+    r.correct_cs(&plant, &cycle.resample(0.5).unwrap(), &mut vm).unwrap();
+    let c = r.cs_correction.as_ref().unwrap();
+    // The series' own run is the procedure's CS test.
+    assert_eq!(c.co2_uncorrected_g_per_km, r.cs_co2_g_per_km);
+    let w = r.weighted_co2_corrected_g_per_km.unwrap();
+    let expect = r.weighted_co2_g_per_km + (1.0 - r.uf_sum) * (c.co2_corrected_g_per_km - r.cs_co2_g_per_km);
+    assert!(
+        (w - expect).abs() < 1e-9 && (w - r.weighted_co2_g_per_km).abs() < 2.0,
+        "{w} vs {}",
+        r.weighted_co2_g_per_km
+    );
+}
+
+#[test]
+fn cs_correction_without_a_traction_battery_is_refused() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_emsc"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "run",
+            "vehicles/conv_gasoline.ron",
+            "--cycle",
+            "nedc",
+            "--cs-correction",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    let err = err
+        .split_whitespace()
+        .filter(|w| *w != "│")
+        .collect::<Vec<_>>()
+        .join(" ");
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        err.contains("--cs-correction") && err.contains("no traction battery"),
+        "{err}"
+    );
+    assert!(out.stdout.is_empty());
+}
