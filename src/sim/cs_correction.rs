@@ -59,6 +59,8 @@ pub struct CsCorrection {
 #[derive(Clone, Debug, PartialEq)]
 pub enum CsCorrectionError {
     NoBattery,
+    /// Without an engine the CO2 is zero at any balance.
+    NoEngine,
     NoDistance,
     /// A test of the series gave no finite CO2 or balance.
     NonFinite {
@@ -74,6 +76,7 @@ impl std::fmt::Display for CsCorrectionError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             CsCorrectionError::NoBattery => write!(f, "the vehicle has no traction battery: there is no battery balance to correct"),
+            CsCorrectionError::NoEngine => write!(f, "the vehicle has no engine: its CO2 is zero at any battery balance"),
             CsCorrectionError::NoDistance => write!(f, "the cycle covers no distance: CO2 per km is undefined"),
             CsCorrectionError::NonFinite { soc_start_pct } => write!(
                 f,
@@ -81,7 +84,7 @@ impl std::fmt::Display for CsCorrectionError {
             ),
             CsCorrectionError::FlatSeries { spread_wh_per_km } => write!(
                 f,
-                "the series' battery balances spread only {spread_wh_per_km:.2} Wh/km (from start SOCs ±2 points): no slope to correct along (at least {MIN_EC_SPREAD_WH_PER_KM} Wh/km needed)"
+                "the series' battery balances spread only {spread_wh_per_km:.2} Wh/km (from start SOCs ±2 points): no slope to correct along (at least {MIN_EC_SPREAD_WH_PER_KM} Wh/km needed; a charge-depleting run that never starts the engine draws the same per km from any start)"
             ),
         }
     }
@@ -97,6 +100,9 @@ pub fn cs_correction(
 ) -> Result<CsCorrection, CsCorrectionError> {
     if plant.battery.is_none() {
         return Err(CsCorrectionError::NoBattery);
+    }
+    if plant.engine.is_none() {
+        return Err(CsCorrectionError::NoEngine);
     }
     let opts = SimOptions {
         record_trace: false,

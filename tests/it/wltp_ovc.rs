@@ -139,7 +139,7 @@ fn cs_correction_of_the_ovc_procedure_weights_the_corrected_cs_test() {
 }
 
 #[test]
-fn cs_correction_without_a_traction_battery_is_refused() {
+fn cs_correction_without_a_traction_battery_or_an_engine_is_refused() {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_emsc"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args([
@@ -163,4 +163,13 @@ fn cs_correction_without_a_traction_battery_is_refused() {
         "{err}"
     );
     assert!(out.stdout.is_empty());
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_emsc"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["run", "vehicles/bev_compact.ron", "--cycle", "nedc", "--cs-correction"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    let err = err.split_whitespace().filter(|w| *w != "│").collect::<Vec<_>>().join(" ");
+    assert_eq!(out.status.code(), Some(1));
+    assert!(err.contains("no engine"), "{err}");
 }
