@@ -154,7 +154,12 @@ pub fn main(a: RunArgs) -> ExitCode {
     let r = sim.finish();
     let checks = r.summary.checks();
     let correction = if a.cs_correction {
-        match cs_correction(setup, cycle, ctrl, r.summary.soc_start_pct) {
+        // From the plant's own start SOC, so the series' middle run is this one.
+        let soc0_pct = plant
+            .battery
+            .as_ref()
+            .map_or(r.summary.soc_start_pct, |b| 100.0 * b.displayed_soc(plant.soc0));
+        match cs_correction(setup, cycle, ctrl, soc0_pct) {
             Ok(c) => Some(c),
             Err(e) => return report(e),
         }

@@ -79,11 +79,14 @@ fn cs_correction_moves_the_co2_along_the_battery_balance_to_zero() {
     assert!((c.ec_dc_wh_per_km - 10.0 * own.summary.elec_kwh_per_100km).abs() < 1e-12);
     // From 13 % the strategy charges towards its aim: corrected lower.
     assert!(c.ec_dc_wh_per_km < 0.0 && c.co2_corrected_g_per_km < c.co2_uncorrected_g_per_km);
-    // A battery Wh cannot come cheaper than the engine's best point makes
-    // it (202 g/kWh, 3.16 g CO2 per g diesel: 0.64 g CO2 per Wh), nor cost
-    // more than three times that through machine and battery.
-    let best = 0.202 * 3.16;
-    assert!((best..3.0 * best).contains(&-c.k_co2), "K_CO2 {}", c.k_co2);
+    // What a battery Wh is worth in CO2: at least what an engine that
+    // turned half the fuel's heat into extra work would burn for it (no car
+    // engine's marginal efficiency reaches 50 %), at most three times the
+    // engine's best point (202 g/kWh) through machine and battery.
+    let diesel = emsc::physics::engine::Fuel::Diesel;
+    let co2_per_wh = diesel.co2_per_fuel() * 3600.0 / diesel.lhv_j_per_g();
+    let (lo, hi) = (co2_per_wh / 0.5, 3.0 * 0.202 * diesel.co2_per_fuel());
+    assert!((lo..hi).contains(&-c.k_co2), "K_CO2 {} outside {lo:.3}..{hi:.3}", c.k_co2);
     // Zero balance lies between the series' nearest charging and
     // discharging tests, and so does its CO2.
     assert!(c.straddles_zero && c.r2 > 0.99, "{c:?}");
@@ -169,7 +172,11 @@ fn cs_correction_without_a_traction_battery_or_an_engine_is_refused() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    let err = err.split_whitespace().filter(|w| *w != "│").collect::<Vec<_>>().join(" ");
+    let err = err
+        .split_whitespace()
+        .filter(|w| *w != "│")
+        .collect::<Vec<_>>()
+        .join(" ");
     assert_eq!(out.status.code(), Some(1));
     assert!(err.contains("no engine"), "{err}");
 }
