@@ -87,7 +87,7 @@ fn every_architecture_composes_into_a_valid_vehicle() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 42, ..ProptestConfig::default() })]
+    #![proptest_config(common::proptest_config(42))]
     #[test]
     fn every_composition_runs_finite_and_closes_its_audit(
         which in 0usize..Architecture::ALL.len(),
@@ -99,45 +99,125 @@ proptest! {
         grade in -0.04f64..0.04,
         cycle in prop::sample::select(vec!["wltc3b", "nedc"]),
     ) {
-        let a = Architecture::ALL[which];
-        let mut s = compose(a);
-        for rl in [&mut s.road_load.nedc, &mut s.road_load.wltp] {
-            rl.test_mass_kg *= mass;
+        check_composition(which, mass, cap, motor, p4_ratio, soc, grade, cycle)?;
+    }
+}
+
+/// The power split the randomised search once found too weak for the WLTC
+/// on a grade (1.28 × mass, half the battery and MG2, 10 % SOC, +3.7 %):
+/// it drives 22.5 of 23.3 km, falling behind only with the pedal floored.
+#[test]
+fn a_composition_too_weak_for_the_cycle_falls_behind_at_full_pedal() {
+    let split = Architecture::ALL
+        .iter()
+        .position(|a| a.to_string() == "power_split")
+        .unwrap();
+    check_composition(
+        split,
+        1.2775853503570438,
+        0.5,
+        0.5,
+        0.7,
+        0.1,
+        0.03737466307386672,
+        "wltc3b",
+    )
+    .unwrap();
+}
+
+/// One composition with its scalings, run on `cycle` under a constant
+/// `grade` with the test controller: finite, audit closed, the cycle
+/// followed (or missed only at full pedal), SOC within 0–100 %.
+#[allow(clippy::too_many_arguments)]
+fn check_composition(
+    which: usize,
+    mass: f64,
+    cap: f64,
+    motor: f64,
+    p4_ratio: f64,
+    soc: f64,
+    grade: f64,
+    cycle: &str,
+) -> Result<(), TestCaseError> {
+    let a = Architecture::ALL[which];
+    let mut s = compose(a);
+    for rl in [&mut s.road_load.nedc, &mut s.road_load.wltp] {
+        rl.test_mass_kg *= mass;
+    }
+    s.body.curb_mass_kg *= mass.min(1.0);
+    if let Some(b) = &mut s.battery {
+        b.cell_capacity_ah *= cap;
+    }
+    for m in [
+        s.p2.as_mut(),
+        s.p3.as_mut().map(|p| &mut p.machine),
+        s.p4.as_mut().map(|p| &mut p.machine),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        for c in [&mut m.peak_torque, &mut m.cont_torque] {
+            scale_curve(c, motor);
         }
-        s.body.curb_mass_kg *= mass.min(1.0);
-        if let Some(b) = &mut s.battery {
-            b.cell_capacity_ah *= cap;
+        if let Some(c) = &mut m.peak_gen_torque {
+            scale_curve(c, motor);
         }
-        for m in [s.p2.as_mut(), s.p3.as_mut().map(|p| &mut p.machine), s.p4.as_mut().map(|p| &mut p.machine)].into_iter().flatten() {
-            for c in [&mut m.peak_torque, &mut m.cont_torque] { scale_curve(c, motor); }
-            if let Some(c) = &mut m.peak_gen_torque { scale_curve(c, motor); }
-            if let Some(c) = &mut m.cont_gen_torque { scale_curve(c, motor); }
-        }
-        for p in [s.p3.as_mut(), s.p4.as_mut()].into_iter().flatten() {
-            p.ratio *= p4_ratio;
-        }
-        let issues = emsc::vehicle::validate::validate(&s);
-        prop_assert!(issues.is_empty(), "{a}: {issues:?}");
-        let p = Plant::from_spec(&s, &PlantOptions { soc0: Some(soc), ..Default::default() }).unwrap();
-        let mut c = emsc::cycle::bundled(cycle).unwrap();
-        for g in &mut c.grade_rad { *g = grade; }
-        let c = c.resample(0.5).unwrap();
-        let mut ctrl = common::test_controller::TestController::for_plant(&p);
-        let r = simulate(&p, &c, &mut ctrl, &SimOptions::default());
-        if let Some((k, name)) = r.trace.first_non_finite() {
-            prop_assert!(false, "{a} on {cycle}: non-finite `{name}` at step {k}");
-        }
-        let audit = r.summary.energy_audit.residual_rel;
-        prop_assert!(audit < 0.005, "{a} on {cycle}: audit residual {audit:e}");
-        let (d, d0) = (r.summary.distance_km, r.summary.target_distance_km);
-        prop_assert!((d / d0 - 1.0).abs() < 0.02, "{a} on {cycle}: drove {d:.2} of {d0:.2} km");
-        if s.battery.is_some() {
-            let soc = r.trace.by_name("soc_true_pct").unwrap();
-            let lo = soc.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = soc.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            prop_assert!((0.0..=100.0).contains(&lo) && (0.0..=100.0).contains(&hi), "{a}: SOC {lo}..{hi} %");
+        if let Some(c) = &mut m.cont_gen_torque {
+            scale_curve(c, motor);
         }
     }
+    for p in [s.p3.as_mut(), s.p4.as_mut()].into_iter().flatten() {
+        p.ratio *= p4_ratio;
+    }
+    let issues = emsc::vehicle::validate::validate(&s);
+    prop_assert!(issues.is_empty(), "{a}: {issues:?}");
+    let p = Plant::from_spec(
+        &s,
+        &PlantOptions {
+            soc0: Some(soc),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut c = emsc::cycle::bundled(cycle).unwrap();
+    for g in &mut c.grade_rad {
+        *g = grade;
+    }
+    let c = c.resample(0.5).unwrap();
+    let mut ctrl = common::test_controller::TestController::for_plant(&p);
+    let r = simulate(&p, &c, &mut ctrl, &SimOptions::default());
+    if let Some((k, name)) = r.trace.first_non_finite() {
+        prop_assert!(false, "{a} on {cycle}: non-finite `{name}` at step {k}");
+    }
+    let audit = r.summary.energy_audit.residual_rel;
+    prop_assert!(audit < 0.005, "{a} on {cycle}: audit residual {audit:e}");
+    let (d, d0) = (r.summary.distance_km, r.summary.target_distance_km);
+    if (d / d0 - 1.0).abs() >= 0.02 {
+        // A car too weak for the cycle (a heavy power split with half
+        // its MG2 on a 3.7 % grade) falls behind; it must do so with
+        // the pedal floored wherever the target holds or rises: the
+        // powertrain's limit, not a control fault.
+        let v = r.trace.by_name("speed_kmh").unwrap();
+        let vt = r.trace.by_name("target_speed_kmh").unwrap();
+        let pedal = r.trace.by_name("pedal").unwrap();
+        let eased = (1..v.len())
+            .filter(|&k| vt[k] - v[k] > 2.0 && vt[k] >= vt[k - 1] && pedal[k] < 0.99)
+            .count();
+        prop_assert!(
+            d < d0 && eased == 0,
+            "{a} on {cycle}: drove {d:.2} of {d0:.2} km, {eased} lagging steps below full pedal"
+        );
+    }
+    if s.battery.is_some() {
+        let soc = r.trace.by_name("soc_true_pct").unwrap();
+        let lo = soc.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = soc.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        prop_assert!(
+            (0.0..=100.0).contains(&lo) && (0.0..=100.0).contains(&hi),
+            "{a}: SOC {lo}..{hi} %"
+        );
+    }
+    Ok(())
 }
 
 /// A seat list of up to three parts, some of them no part at all.
@@ -146,7 +226,7 @@ fn seat() -> impl Strategy<Value = Vec<&'static str>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    #![proptest_config(common::proptest_config(200))]
     /// Any topology written into a vehicle file is either a valid composition
     /// (named, and it builds a plant) or rejected with the file, a line and
     /// column, and the field; never a panic.

@@ -15,7 +15,7 @@ fn scale_curve(c: &mut emsc::vehicle::spec::TorqueCurve, k: f64) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+    #![proptest_config(common::proptest_config(32))]
     #[test]
     fn traces_stay_finite(
         which in 0usize..common::ALL.len(),

@@ -86,7 +86,11 @@ fn cs_correction_moves_the_co2_along_the_battery_balance_to_zero() {
     let diesel = emsc::physics::engine::Fuel::Diesel;
     let co2_per_wh = diesel.co2_per_fuel() * 3600.0 / diesel.lhv_j_per_g();
     let (lo, hi) = (co2_per_wh / 0.5, 3.0 * 0.202 * diesel.co2_per_fuel());
-    assert!((lo..hi).contains(&-c.k_co2), "K_CO2 {} outside {lo:.3}..{hi:.3}", c.k_co2);
+    assert!(
+        (lo..hi).contains(&-c.k_co2),
+        "K_CO2 {} outside {lo:.3}..{hi:.3}",
+        c.k_co2
+    );
     // Zero balance lies between the series' nearest charging and
     // discharging tests, and so does its CO2.
     assert!(c.straddles_zero && c.r2 > 0.99, "{c:?}");

@@ -72,3 +72,15 @@ pub fn carried(k: emsc::lower::ir::SlotKind) -> bool {
     use emsc::lower::ir::SlotKind::*;
     matches!(k, StateReg | Timer | Output)
 }
+
+/// The property tests' configuration: `cases` inputs from a fixed seed, so
+/// that every run (CI's and a user's) draws the same inputs and a failure
+/// is reproducible; nothing is written back to the source tree.
+pub fn proptest_config(cases: u32) -> proptest::test_runner::Config {
+    proptest::test_runner::Config {
+        cases,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x656d_7363),
+        failure_persistence: None,
+        ..proptest::test_runner::Config::default()
+    }
+}
