@@ -98,13 +98,16 @@ def run(
     dt: float = 0.1,
     road_load: Optional[str] = None,
     trace: bool = False,
+    cs_correction: bool = False,
 ) -> Run:
     """Simulate ``vehicle`` over ``cycle`` (a bundled name such as ``"wltc3b"``, or a CSV / MDF4 file).
 
-    As ``emsc run VEHICLE --cycle CYCLE [--strategy S] [--soc0 PCT] [--dt S] [--road-load nedc|wltp]``.
+    As ``emsc run VEHICLE --cycle CYCLE [--strategy S] [--soc0 PCT] [--dt S] [--road-load nedc|wltp] [--cs-correction]``.
     ``soc0`` is the initial displayed SOC in %. With ``trace=True`` the
     per-step trace comes back as NumPy arrays (memory grows with the run;
-    without it the run keeps O(1) state).
+    without it the run keeps O(1) state). With ``cs_correction=True`` the
+    summary also holds ``cs_correction``: the charge-sustaining CO2 at zero
+    battery balance by the series method (docs/wltp.md).
     """
     summary, tr, warns = _native.run(
         os.fspath(vehicle),
@@ -114,6 +117,7 @@ def run(
         dt=dt,
         road_load=road_load,
         trace=trace,
+        cs_correction=cs_correction,
     )
     _warn(warns)
     s = json.loads(summary)

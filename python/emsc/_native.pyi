@@ -14,6 +14,7 @@ def run(
     dt: float = 0.1,
     road_load: Optional[str] = None,
     trace: bool = False,
+    cs_correction: bool = False,
 ) -> Tuple[str, Optional[dict[str, Any]], List[str]]: ...
 def check(
     strategy: str, *, vehicle: Optional[str] = None, dt: float = 0.1, pedantic: bool = False

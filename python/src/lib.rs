@@ -78,7 +78,7 @@ struct RunOut {
 
 /// One run as `emsc run` does it; with `trace`, the whole trace in memory.
 #[pyfunction]
-#[pyo3(signature = (vehicle, cycle, *, strategy=None, soc0=None, dt=0.1, road_load=None, trace=false))]
+#[pyo3(signature = (vehicle, cycle, *, strategy=None, soc0=None, dt=0.1, road_load=None, trace=false, cs_correction=false))]
 #[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
@@ -89,6 +89,7 @@ fn run(
     dt: f64,
     road_load: Option<&str>,
     trace: bool,
+    cs_correction: bool,
 ) -> PyResult<(String, Py<PyAny>, Vec<String>)> {
     let req = app::run::RunRequest {
         vehicle,
@@ -117,7 +118,13 @@ fn run(
             emsc::hcu::Controller::reset(&mut vm);
             sim.run_into(&mut vm, &mut kept as &mut dyn RowSink);
             let r = sim.finish();
-            let summary = serde_json::to_string(&app::run::summary_json(&r)?).map_err(|e| miette::miette!("{e}"))?;
+            let correction = if cs_correction {
+                Some(app::run::cs_correction(&p, &mut vm)?)
+            } else {
+                None
+            };
+            let summary = serde_json::to_string(&app::run::summary_json(&r, correction.as_ref())?)
+                .map_err(|e| miette::miette!("{e}"))?;
             Ok(RunOut { summary, trace: kept })
         })
         .map_err(py_err)?;

@@ -35,6 +35,18 @@ def test_run_equals_the_cli_to_the_bit(emsc_bin):
     assert r.summary["checks"]["audit_closes"]
 
 
+def test_cs_correction_equals_the_cli_and_lowers_a_charging_run(emsc_bin):
+    r = emsc.run(V3, "nedc", soc0=13, cs_correction=True)
+    cli = cli_json(emsc_bin, "run", V3, "--cycle", "nedc", "--soc0", "13", "--cs-correction")
+    assert r.summary == cli
+    c = r.summary["cs_correction"]
+    # From 13 % the NEDC charges the battery: at zero balance it burns less.
+    assert c["ec_dc_wh_per_km"] < 0 and c["co2_corrected_g_per_km"] < c["co2_uncorrected_g_per_km"]
+    assert c["co2_uncorrected_g_per_km"] == r.summary["co2_g_per_km"] and c["k_co2"] < 0
+    with pytest.raises(emsc.EmscError, match="no traction battery"):
+        emsc.run("vehicles/conv_gasoline.ron", "nedc", cs_correction=True)
+
+
 def test_trace_arrays_have_the_documented_columns_and_units(emsc_bin):
     r = emsc.run(V3, "wltc3b", soc0=13, trace=True)
     tr, u = r.trace, r.units

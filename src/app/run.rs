@@ -4,7 +4,9 @@
 
 use super::Warn;
 use crate::cycle::{Cycle, Grid};
+use crate::hcu::Controller;
 use crate::setup::{Setup, SetupOptions};
+use crate::sim::cs_correction::CsCorrection;
 use crate::sim::{PlantOptions, RoadLoadSet, SimResult};
 use std::path::PathBuf;
 
@@ -74,12 +76,38 @@ pub fn prepare(r: &RunRequest, warn: Warn) -> miette::Result<Prepared> {
     })
 }
 
+/// `--cs-correction`: the run's charge-sustaining CO2 corrected to zero
+/// battery balance by the series method, from the plant's own start SOC
+/// (so the series' middle run is the run itself; docs/wltp.md).
+pub fn cs_correction(p: &Prepared, ctrl: &mut dyn Controller) -> miette::Result<CsCorrection> {
+    let plant = &p.setup.plant;
+    let Some(b) = &plant.battery else {
+        return Err(miette::miette!(
+            help = "the correction moves CO2 along the battery balance; a car without a traction battery has none",
+            "--cs-correction: vehicle `{}` has no traction battery",
+            p.setup.vehicle.file.name
+        ));
+    };
+    let sampled = p.cycle.resample(p.setup.compiled.chunk.dt_s)?;
+    crate::sim::cs_correction::cs_correction(plant, &sampled, ctrl, 100.0 * b.displayed_soc(plant.soc0)).map_err(|e| {
+        miette::miette!(
+            help = "--cs-correction needs a vehicle with an engine and a traction battery whose balance the start SOC moves",
+            "--cs-correction: {e}"
+        )
+    })
+}
+
 /// The run's summary with its checks, as `emsc run --format json` prints it.
-pub fn summary_json(r: &SimResult) -> miette::Result<serde_json::Value> {
+/// With `correction`, its `cs_correction` object too.
+pub fn summary_json(r: &SimResult, correction: Option<&CsCorrection>) -> miette::Result<serde_json::Value> {
     let mut v = serde_json::to_value(&r.summary).map_err(|e| miette::miette!("{e}"))?;
     let c = serde_json::to_value(r.summary.checks()).map_err(|e| miette::miette!("{e}"))?;
     if let Some(m) = v.as_object_mut() {
         m.insert("checks".into(), c);
+        if let Some(k) = correction {
+            let k = serde_json::to_value(k).map_err(|e| miette::miette!("{e}"))?;
+            m.insert("cs_correction".into(), k);
+        }
     }
     Ok(v)
 }

@@ -154,12 +154,7 @@ pub fn main(a: RunArgs) -> ExitCode {
     let r = sim.finish();
     let checks = r.summary.checks();
     let correction = if a.cs_correction {
-        // From the plant's own start SOC, so the series' middle run is this one.
-        let soc0_pct = plant
-            .battery
-            .as_ref()
-            .map_or(r.summary.soc_start_pct, |b| 100.0 * b.displayed_soc(plant.soc0));
-        match cs_correction(setup, cycle, ctrl, soc0_pct) {
+        match emsc::app::run::cs_correction(&prepared, ctrl) {
             Ok(c) => Some(c),
             Err(e) => return report(e),
         }
@@ -168,13 +163,8 @@ pub fn main(a: RunArgs) -> ExitCode {
     };
     let out = match a.format {
         Format::Text => r.summary.to_text() + &correction.as_ref().map(|c| c.to_text()).unwrap_or_default(),
-        Format::Json => match emsc::app::run::summary_json(&r) {
-            Ok(mut v) => {
-                if let (Some(c), Some(m)) = (&correction, v.as_object_mut()) {
-                    m.insert("cs_correction".into(), serde_json::to_value(c).unwrap_or_default());
-                }
-                serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
-            }
+        Format::Json => match emsc::app::run::summary_json(&r, correction.as_ref()) {
+            Ok(v) => serde_json::to_string_pretty(&v).unwrap_or_default() + "\n",
             Err(e) => return report(e),
         },
     };
@@ -208,22 +198,6 @@ pub fn main(a: RunArgs) -> ExitCode {
         return ExitCode::from(1);
     }
     ExitCode::SUCCESS
-}
-
-/// The series method's correction of a run from displayed SOC `soc0_pct`.
-fn cs_correction(
-    setup: &emsc::setup::Setup,
-    cycle: &emsc::cycle::Cycle,
-    ctrl: &mut dyn Controller,
-    soc0_pct: f64,
-) -> miette::Result<emsc::sim::cs_correction::CsCorrection> {
-    let sampled = cycle.resample(setup.compiled.chunk.dt_s)?;
-    emsc::sim::cs_correction::cs_correction(&setup.plant, &sampled, ctrl, soc0_pct).map_err(|e| {
-        miette::miette!(
-            help = "--cs-correction needs a vehicle with a traction battery whose balance the start SOC moves",
-            "--cs-correction: {e}"
-        )
-    })
 }
 
 /// `--procedure wltp-ovc`: the CD and CS tests, the report on stdout, the page with `--report`.
