@@ -145,42 +145,31 @@ fn cs_correction_of_the_ovc_procedure_weights_the_corrected_cs_test() {
     );
 }
 
-#[test]
-fn cs_correction_without_a_traction_battery_or_an_engine_is_refused() {
+/// `emsc run VEHICLE --cycle nedc --cs-correction`: exit code, stdout empty,
+/// stderr as one line of words (miette's frame characters dropped).
+fn corrected_run(vehicle: &str) -> (Option<i32>, bool, String) {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_emsc"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args([
-            "run",
-            "vehicles/conv_gasoline.ron",
-            "--cycle",
-            "nedc",
-            "--cs-correction",
-        ])
+        .args(["run", vehicle, "--cycle", "nedc", "--cs-correction"])
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    let err = err
+    let err = String::from_utf8_lossy(&out.stderr)
         .split_whitespace()
         .filter(|w| *w != "│")
         .collect::<Vec<_>>()
         .join(" ");
-    assert_eq!(out.status.code(), Some(1));
+    (out.status.code(), out.stdout.is_empty(), err)
+}
+
+#[test]
+fn cs_correction_without_a_traction_battery_or_an_engine_is_refused() {
+    let (code, quiet, err) = corrected_run("vehicles/conv_gasoline.ron");
+    assert_eq!((code, quiet), (Some(1), true), "{err}");
     assert!(
         err.contains("--cs-correction") && err.contains("no traction battery"),
         "{err}"
     );
-    assert!(out.stdout.is_empty());
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_emsc"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["run", "vehicles/bev_compact.ron", "--cycle", "nedc", "--cs-correction"])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    let err = err
-        .split_whitespace()
-        .filter(|w| *w != "│")
-        .collect::<Vec<_>>()
-        .join(" ");
-    assert_eq!(out.status.code(), Some(1));
+    let (code, quiet, err) = corrected_run("vehicles/bev_compact.ron");
+    assert_eq!((code, quiet), (Some(1), true), "{err}");
     assert!(err.contains("no engine"), "{err}");
 }
