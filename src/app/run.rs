@@ -81,20 +81,28 @@ pub fn prepare(r: &RunRequest, warn: Warn) -> miette::Result<Prepared> {
 /// (so the series' middle run is the run itself; docs/wltp.md).
 pub fn cs_correction(p: &Prepared, ctrl: &mut dyn Controller) -> miette::Result<CsCorrection> {
     let plant = &p.setup.plant;
-    let Some(b) = &plant.battery else {
-        return Err(miette::miette!(
-            help = "the correction moves CO2 along the battery balance; a car without a traction battery has none",
-            "--cs-correction: vehicle `{}` has no traction battery",
-            p.setup.vehicle.file.name
-        ));
-    };
+    cs_correction_applicable(plant)?;
+    let soc0_pct = plant
+        .battery
+        .as_ref()
+        .map_or(0.0, |b| 100.0 * b.displayed_soc(plant.soc0));
     let sampled = p.cycle.resample(p.setup.compiled.chunk.dt_s)?;
-    crate::sim::cs_correction::cs_correction(plant, &sampled, ctrl, 100.0 * b.displayed_soc(plant.soc0)).map_err(|e| {
-        miette::miette!(
-            help = "--cs-correction needs a vehicle with an engine and a traction battery whose balance the start SOC moves",
-            "--cs-correction: {e}"
-        )
-    })
+    crate::sim::cs_correction::cs_correction(plant, &sampled, ctrl, soc0_pct).map_err(cs_correction_error)
+}
+
+/// Refuses `--cs-correction` for a vehicle without a traction battery or
+/// an engine, before anything runs.
+pub fn cs_correction_applicable(plant: &crate::sim::Plant) -> miette::Result<()> {
+    crate::sim::cs_correction::applicable(plant).map_err(cs_correction_error)
+}
+
+/// A correction that cannot be made, as the CLI and the package report it.
+pub fn cs_correction_error(e: crate::sim::cs_correction::CsCorrectionError) -> miette::Report {
+    miette::miette!(
+        help =
+            "--cs-correction needs a vehicle with an engine and a traction battery whose balance the start SOC moves",
+        "--cs-correction: {e}"
+    )
 }
 
 /// The run's summary with its checks, as `emsc run --format json` prints it.

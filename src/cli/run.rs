@@ -112,11 +112,10 @@ pub fn main(a: RunArgs) -> ExitCode {
     let plant = &setup.plant;
     let mut vm = setup.controller();
     let ctrl: &mut dyn Controller = &mut vm;
-    if a.cs_correction && plant.battery.is_none() {
-        return report(miette::miette!(
-            help = "the correction moves CO2 along the battery balance; a car without a traction battery has none",
-            "--cs-correction: vehicle `{name}` has no traction battery"
-        ));
+    if a.cs_correction {
+        if let Err(e) = emsc::app::run::cs_correction_applicable(plant) {
+            return report(e);
+        }
     }
     if a.procedure == Procedure::WltpOvc {
         return wltp_ovc(&a, &name, spec, plant, cycle, ctrl);
@@ -241,7 +240,7 @@ fn wltp_ovc(
     if a.cs_correction {
         let corrected = cycle.resample(a.dt).map_err(miette::Report::from).and_then(|c| {
             rep.correct_cs(&plant, &c, ctrl)
-                .map_err(|e| miette::miette!("--cs-correction: {e}"))
+                .map_err(emsc::app::run::cs_correction_error)
         });
         if let Err(e) = corrected {
             return report(e);

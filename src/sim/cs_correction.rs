@@ -90,6 +90,18 @@ impl std::fmt::Display for CsCorrectionError {
     }
 }
 
+/// Whether `plant` has a battery balance whose CO2 can be corrected (a
+/// traction battery and an engine): checked before anything runs.
+pub fn applicable(plant: &Plant) -> Result<(), CsCorrectionError> {
+    if plant.battery.is_none() {
+        return Err(CsCorrectionError::NoBattery);
+    }
+    if plant.engine.is_none() {
+        return Err(CsCorrectionError::NoEngine);
+    }
+    Ok(())
+}
+
 /// Run the series around displayed start SOC `soc0_pct` on `cycle` and
 /// correct the run from `soc0_pct` to zero balance.
 pub fn cs_correction(
@@ -98,12 +110,7 @@ pub fn cs_correction(
     controller: &mut dyn Controller,
     soc0_pct: f64,
 ) -> Result<CsCorrection, CsCorrectionError> {
-    if plant.battery.is_none() {
-        return Err(CsCorrectionError::NoBattery);
-    }
-    if plant.engine.is_none() {
-        return Err(CsCorrectionError::NoEngine);
-    }
+    applicable(plant)?;
     let opts = SimOptions {
         record_trace: false,
         ..Default::default()
