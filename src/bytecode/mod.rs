@@ -3,6 +3,7 @@
 pub mod chunk;
 pub mod disasm;
 pub mod emit;
+pub mod liveness;
 pub mod op;
 pub mod verify;
 

@@ -5,17 +5,17 @@
 
 #[cfg(feature = "jit")]
 mod native;
+mod threaded;
 #[cfg(feature = "jit")]
 pub use native::NativeError;
 
-use crate::bytecode::op::Op;
 use crate::bytecode::verify::{verify, VerifyError};
 use crate::bytecode::Chunk;
 use crate::diag::Span;
-use crate::hcu::signals::{write_output, INPUTS};
+use crate::hcu::signals::{write_output, FieldRepr, INPUTS};
 use crate::hcu::{Controller, HcuInputs, HcuOutputs};
 use crate::lower::interp::clamp_input;
-use crate::sema::ops;
+use threaded::Threaded;
 
 /// A run-time fault, mapped back to the source through the span table.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -26,17 +26,39 @@ pub enum VmFault {
     NonFiniteOutput { output: usize, pc: usize, span: Span },
 }
 
-/// One input binding resolved for the hot loop: reader, slot, clamp range.
+/// One input binding resolved for the hot loop: where the field is, its
+/// slot and clamp range.
 #[derive(Clone, Copy)]
 struct Reader {
+    repr: FieldRepr,
+    /// Byte offset of the field in `HcuInputs` (read directly for `F64`
+    /// and `Bool`, an indirect call per input being most of their cost).
+    offset: usize,
     read: fn(&HcuInputs) -> f64,
     slot: usize,
     lo: f64,
     hi: f64,
 }
 
+impl Reader {
+    #[inline(always)]
+    fn value(&self, inputs: &HcuInputs) -> f64 {
+        let base = (inputs as *const HcuInputs).cast::<u8>();
+        match self.repr {
+            // SAFETY: `offset` and `repr` come from `INPUTS`, generated with
+            // `offset_of!` and the field's type for this struct: an f64
+            // (aligned) or a bool (one byte, 0 or 1) lies there.
+            FieldRepr::F64 => unsafe { base.add(self.offset).cast::<f64>().read() },
+            FieldRepr::Bool => f64::from(unsafe { base.add(self.offset).read() } & 1),
+            FieldRepr::Other => (self.read)(inputs),
+        }
+    }
+}
+
 pub struct Vm {
     chunk: Chunk,
+    /// The chunk as threaded code, what `run` executes.
+    threaded: Threaded,
     readers: Vec<Reader>,
     slots: Vec<f64>,
     /// Index of the last instruction that wrote each slot (for fault spans).
@@ -57,6 +79,8 @@ impl Vm {
             .inputs
             .iter()
             .map(|b| Reader {
+                repr: INPUTS[b.signal].repr,
+                offset: INPUTS[b.signal].offset,
                 read: INPUTS[b.signal].read,
                 slot: b.slot.ix(),
                 lo: b.lo,
@@ -64,6 +88,7 @@ impl Vm {
             })
             .collect();
         Ok(Vm {
+            threaded: Threaded::new(&chunk),
             chunk,
             readers,
             slots,
@@ -153,7 +178,7 @@ impl Vm {
         }
         let s = &mut self.slots[..];
         for (i, b) in self.readers.iter().enumerate() {
-            let x = (b.read)(inputs);
+            let x = b.value(inputs);
             let y = clamp_input(x, b.lo, b.hi);
             if y.to_bits() != x.to_bits() {
                 self.clamped += 1;
@@ -161,82 +186,10 @@ impl Vm {
             }
             s[b.slot] = y;
         }
-        let code = &self.chunk.code[..];
-        let tables = &self.chunk.tables[..];
-        // SAFETY (all unchecked accesses below): `Vm::new` ran `verify`, which
-        // proves every slot index < slots.len(), every table index valid with
-        // the right number of axes and matching data length, and every jump
-        // target ≤ code.len(); the chunk cannot be changed afterwards.
-        macro_rules! r {
-            ($i:expr) => {
-                unsafe { *s.get_unchecked($i as usize) }
-            };
-        }
-        macro_rules! w {
-            ($i:expr, $v:expr) => {{
-                let v = $v;
-                unsafe { *s.get_unchecked_mut($i as usize) = v }
-            }};
-        }
-        #[inline(always)]
-        fn t(x: f64) -> bool {
-            x != 0.0
-        }
-        let mut pc = 0usize;
-        while pc < code.len() {
-            let op = unsafe { code.get_unchecked(pc) };
-            pc += 1;
-            match *op {
-                Op::Copy { dst, src } => w!(dst, r!(src)),
-                Op::Add { dst, a, b } => w!(dst, r!(a) + r!(b)),
-                Op::Sub { dst, a, b } => w!(dst, r!(a) - r!(b)),
-                Op::Mul { dst, a, b } => w!(dst, r!(a) * r!(b)),
-                Op::Div { dst, a, b } => w!(dst, r!(a) / r!(b)),
-                Op::Neg { dst, a } => w!(dst, -r!(a)),
-                Op::Not { dst, a } => w!(dst, ops::not(r!(a))),
-                Op::Abs { dst, a } => w!(dst, r!(a).abs()),
-                Op::Min { dst, a, b } => w!(dst, ops::min(r!(a), r!(b))),
-                Op::Max { dst, a, b } => w!(dst, ops::max(r!(a), r!(b))),
-                Op::Lt { dst, a, b } => w!(dst, ops::b2f(r!(a) < r!(b))),
-                Op::Le { dst, a, b } => w!(dst, ops::b2f(r!(a) <= r!(b))),
-                Op::Gt { dst, a, b } => w!(dst, ops::b2f(r!(a) > r!(b))),
-                Op::Ge { dst, a, b } => w!(dst, ops::b2f(r!(a) >= r!(b))),
-                Op::Eq { dst, a, b } => w!(dst, ops::b2f(r!(a) == r!(b))),
-                Op::Ne { dst, a, b } => w!(dst, ops::b2f(r!(a) != r!(b))),
-                // Both operands are plain values (no side effects): evaluate
-                // both, without branches; same result as `&&` / `||`.
-                Op::And { dst, a, b } => w!(dst, ops::b2f(t(r!(a)) & t(r!(b)))),
-                Op::Or { dst, a, b } => w!(dst, ops::b2f(t(r!(a)) | t(r!(b)))),
-                Op::Select { dst, c, a, b } => w!(dst, if t(r!(c)) { r!(a) } else { r!(b) }),
-                Op::Lookup1D { dst, t: ti, x } => {
-                    let tb = unsafe { tables.get_unchecked(ti as usize) };
-                    w!(dst, ops::lookup1(&tb.axes[0], &tb.data, r!(x), tb.extrapolate));
-                }
-                Op::Lookup2D { dst, t: ti, x, y } => {
-                    let tb = unsafe { tables.get_unchecked(ti as usize) };
-                    w!(
-                        dst,
-                        ops::lookup2(&tb.axes[0], &tb.axes[1], &tb.data, r!(x), r!(y), tb.extrapolate)
-                    );
-                }
-                Op::Jump { to } => pc = to as usize,
-                Op::JumpIfFalse { c, to } => {
-                    if r!(c) == 0.0 {
-                        pc = to as usize
-                    }
-                }
-                Op::JumpIfNotState { reg, state, to } => {
-                    if r!(reg) != state as f64 {
-                        pc = to as usize
-                    }
-                }
-                Op::SwitchState { reg, timer, state } => {
-                    w!(reg, state as f64);
-                    w!(timer, 0.0);
-                }
-                Op::Tick { timer } => w!(timer, r!(timer) + 1.0),
-            }
-        }
+        // SAFETY: `Vm::new` ran `verify` on this chunk, which cannot change
+        // afterwards, and built `threaded` from it; the slot file is the
+        // chunk's (n_slots long, from slot_init).
+        unsafe { self.threaded.run(s.as_mut_ptr(), self.chunk.tables.as_ptr()) }
     }
 
     /// Output slot values in declaration order (after `run`).

@@ -10,6 +10,7 @@
 //! in registers, constants are folded in, and only the slots that persist
 //! between steps are loaded at entry and stored at exit.
 
+use crate::bytecode::liveness::{live_before, reads_writes};
 use crate::bytecode::op::Op;
 use crate::bytecode::Chunk;
 use crate::hcu::signals::{FieldRepr, INPUTS};
@@ -182,19 +183,6 @@ extern "C" fn lookup2(t: *const Table, x: f64, y: f64) -> f64 {
     }
 }
 
-/// The slots each op reads and writes.
-fn reads_writes(op: &Op) -> (Vec<u16>, Vec<u16>) {
-    match *op {
-        Op::SwitchState { reg, timer, .. } => (vec![], vec![reg, timer]),
-        Op::Tick { timer } => (vec![timer], vec![timer]),
-        _ => {
-            let dst = op.dst();
-            let reads = op.slots().into_iter().filter(|s| Some(*s) != dst).collect();
-            (reads, dst.into_iter().collect())
-        }
-    }
-}
-
 /// Which slots must be loaded at entry (read before written on some path)
 /// and which stored at exit: the state carried to the next step (what it
 /// reads before writing), the outputs and the state registers. Signals,
@@ -210,28 +198,7 @@ fn loads_and_stores(chunk: &Chunk) -> (Vec<bool>, Vec<bool>) {
         .collect();
     let mut exit = observed.clone();
     loop {
-        // live[pc]: slots live before op pc; live[len]: at exit.
-        let mut live = vec![exit.clone(); code.len() + 1];
-        for pc in (0..code.len()).rev() {
-            let op = &code[pc];
-            let mut l = match *op {
-                Op::Jump { to } => live[to as usize].clone(),
-                _ => live[pc + 1].clone(),
-            };
-            if let Some(to) = op.jump_target().filter(|_| !matches!(op, Op::Jump { .. })) {
-                for (x, y) in l.iter_mut().zip(&live[to as usize]) {
-                    *x |= *y;
-                }
-            }
-            let (reads, writes) = reads_writes(op);
-            for w in writes {
-                l[usize::from(w)] = false;
-            }
-            for r in reads {
-                l[usize::from(r)] = true;
-            }
-            live[pc] = l;
-        }
+        let live = live_before(chunk, &exit);
         // Inputs are defined at entry, before the code.
         let entry: Vec<bool> = live[0].iter().zip(&input).map(|(l, i)| *l && !i).collect();
         let next: Vec<bool> = (0..n).map(|i| observed[i] || entry[i]).collect();

@@ -263,6 +263,29 @@ fn run_one(text: &str, dt: f64, rng: &mut Rng) -> Result<bool, String> {
                 }
             }))
             .map_err(|e| format!("VM panicked: {}", panic_text(&e)))?;
+            // Every tenth mutant runs beside the IR reference interpreter too:
+            // the VM's threaded form (fused comparisons and jumps, gathered
+            // `&&` / `||` chains) must compute every named slot to the bit.
+            if rng.below(10) == 0 {
+                let mut vm = c.vm();
+                let mut it = emsc::lower::interp::Interp::new(&c.ir);
+                for (k, x) in inputs.iter().enumerate() {
+                    let want = it.step(x);
+                    vm.run(x);
+                    let named = c.ir.slots.len();
+                    let differ = want
+                        .iter()
+                        .zip(vm.output_values())
+                        .any(|(a, b)| a.to_bits() != b.to_bits())
+                        || it.slots[..named]
+                            .iter()
+                            .zip(&vm.slots()[..named])
+                            .any(|(a, b)| a.to_bits() != b.to_bits());
+                    if differ {
+                        return Err(format!("the VM differs from the IR interpreter at step {k}"));
+                    }
+                }
+            }
             // Every tenth mutant also runs as native code, bit for bit the interpreter.
             #[cfg(feature = "jit")]
             if rng.below(10) == 0 {
