@@ -110,9 +110,13 @@ fn text(r: &Report) -> String {
                 )
             })
             .unwrap_or_default();
+        let spread = v
+            .run_spread
+            .map(|d| format!("  runs disagree by ±{}", identify::emit::short(d)))
+            .unwrap_or_default();
         let _ = writeln!(
             o,
-            "  {:<28} {:>10} -> {:>10} {:<5} {:<18} {:?}{note}{plausible}",
+            "  {:<28} {:>10} -> {:>10} {:<5} {:<18} {:?}{note}{plausible}{spread}",
             v.name,
             identify::emit::short(v.prior),
             identify::emit::short(v.fitted),

@@ -397,7 +397,10 @@ pub fn page(r: &Report, p: &Pictures) -> String {
             super::emit::short(v.fitted),
             v.plausible
                 .map(|(a, b)| format!("{}…{}", super::emit::short(a), super::emit::short(b)))
-                .unwrap_or_default(),
+                .unwrap_or_default()
+                + &v.run_spread
+                    .map(|d| format!(" (runs ±{})", super::emit::short(d)))
+                    .unwrap_or_default(),
             esc(&v.unit),
             v.role,
             if v.at_bound { " (at a bound)" } else { "" }

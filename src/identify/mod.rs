@@ -46,6 +46,12 @@ pub struct ValueReport {
     /// 0.1 % of the decisions), the others held; a wide one means the runs
     /// do not pin the value. Split values: ± one standard error.
     pub plausible: Option<(f64, f64)>,
+    /// Split values: how far the fitting runs disagree on the value, as a
+    /// leave-one-run-out jackknife (cross-fitted within the fitting runs,
+    /// in the value's unit; `None` with fewer than three runs informing it).
+    /// A misfit between model and car shows here and not in the standard
+    /// error, which assumes the residual is noise.
+    pub run_spread: Option<f64>,
 }
 
 /// Agreement of one run, before and after.
@@ -370,6 +376,10 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
                     (Role::Unidentified, _, _) => None,
                     (_, Some((a, b)), _) => Some((f.shown(a), f.shown(b))),
                     (Role::Split, None, se) if se.is_finite() => Some((f.shown(x - se), f.shown(x + se))),
+                    _ => None,
+                },
+                run_spread: match (role, found.run_spread[k]) {
+                    (Role::Split, d) if d.is_finite() => Some(f.shown(x + d) - f.shown(x)),
                     _ => None,
                 },
             }

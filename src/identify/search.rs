@@ -218,6 +218,9 @@ pub struct Found {
     pub roles: Vec<Role>,
     /// Standard error of each split value (∞ where not estimated), SI.
     pub std_error: Vec<f64>,
+    /// Spread of each split value between the fitting runs (leave-one-run-out
+    /// jackknife; ∞ where not estimated), SI.
+    pub run_spread: Vec<f64>,
     /// For each decision value (and split threshold), the range of its
     /// scan grid, the others held at the result, whose cost stays within
     /// [`PLATEAU_COST`] of the best: how well the runs pin it. SI.
@@ -321,16 +324,18 @@ fn coordinate_scans(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usiz
 pub const SPLIT_SE_SHARE: f64 = 0.05;
 
 /// Levenberg–Marquardt on the split values; returns the standard error of
-/// each (same order as `which`; ∞ where the runs hold no information).
-fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> Vec<f64> {
+/// each and the spread between the fitting runs ([`jackknife`]), same order
+/// as `which`, ∞ where the runs hold no information.
+fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> (Vec<f64>, Vec<f64>) {
     let m = which.len();
     let mut se = vec![f64::INFINITY; m];
+    let mut spread = vec![f64::INFINITY; m];
     if m == 0 || pb.runs.iter().all(|r| r.machine_power_w.is_none()) {
-        return se;
+        return (se, spread);
     }
     let mut mu = 1e-3;
     for it in 0..=LM_ITERS {
-        let Some(t) = pb.run_all(x) else { return se };
+        let Some(t) = pb.run_all(x) else { return (se, spread) };
         let scale = t.finish().machine_power_rms_w.unwrap_or(1.0).max(1.0);
         // Keep the steps where both engine states agree (the split is then
         // comparable), away from the log's starts and stops.
@@ -353,7 +358,7 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> Vec<f64
                 .collect()
         };
         let Some(r0) = pb.residuals(x, &keep, scale) else {
-            return se;
+            return (se, spread);
         };
         let mut jac = nalgebra::DMatrix::<f64>::zeros(r0.len(), m);
         for (c, &i) in which.iter().enumerate() {
@@ -401,6 +406,7 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> Vec<f64
                 }
             }
         }
+        spread = jackknife(&jac, &r, &run_rows(pb, &keep));
         if it == LM_ITERS {
             break;
         }
@@ -431,16 +437,79 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> Vec<f64
             break;
         }
     }
-    se
+    (se, spread)
+}
+
+/// How many of the kept rows each run with a logged machine power holds,
+/// in the order `residuals` lists them.
+fn run_rows(pb: &Problem, keep: &[bool]) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut j = 0;
+    for log in pb.runs.iter().filter(|l| l.machine_power_w.is_some()) {
+        let n = log.n();
+        out.push(keep[j..j + n].iter().filter(|&&k| k).count());
+        j += n;
+    }
+    out
+}
+
+/// Leave-one-run-out jackknife of the split values, linearised at the
+/// present point: for each run left out, the Gauss–Newton step the other
+/// runs ask for; the spread of those steps is what the runs disagree on
+/// (a misfit between model and car that the residual variance of one fit
+/// does not show). Per column, only the runs whose leaving out leaves the
+/// column informed count; fewer than three such: ∞.
+fn jackknife(jac: &nalgebra::DMatrix<f64>, r: &nalgebra::DVector<f64>, rows: &[usize]) -> Vec<f64> {
+    let m = jac.ncols();
+    let mut samples: Vec<Vec<f64>> = vec![Vec::new(); m];
+    let mut start = 0;
+    for &n in rows {
+        let (lo, hi) = (start, start + n);
+        start = hi;
+        let others: Vec<usize> = (0..jac.nrows()).filter(|&k| k < lo || k >= hi).collect();
+        let jo = jac.select_rows(&others);
+        let ro = r.select_rows(&others);
+        let a = jo.transpose() * &jo;
+        let cols: Vec<usize> = (0..m).filter(|&c| a[(c, c)] > 1e-12).collect();
+        if cols.is_empty() {
+            continue;
+        }
+        let ac = a.select_rows(&cols).select_columns(&cols);
+        let g = (jo.transpose() * &ro).select_rows(&cols);
+        let Some(step) = ac.lu().solve(&(-g)) else { continue };
+        for (k, &c) in cols.iter().enumerate() {
+            if step[k].is_finite() {
+                samples[c].push(step[k]);
+            }
+        }
+    }
+    samples
+        .iter()
+        .map(|v| {
+            let n = v.len() as f64;
+            if v.len() < 3 {
+                return f64::INFINITY;
+            }
+            let mean = v.iter().sum::<f64>() / n;
+            ((n - 1.0) / n * v.iter().map(|x| (x - mean).powi(2)).sum::<f64>()).sqrt()
+        })
+        .collect()
 }
 
 /// Fit the split values; those the runs do not determine (standard error
 /// above [`SPLIT_SE_SHARE`] of their range) go back to their prior, marked
 /// unidentified, and the rest are fitted again without them.
-fn fit_split(pb: &Problem, x: &mut [f64], best: &mut Score, roles: &mut [Role], se_out: &mut [f64]) {
+fn fit_split(
+    pb: &Problem,
+    x: &mut [f64],
+    best: &mut Score,
+    roles: &mut [Role],
+    se_out: &mut [f64],
+    spread_out: &mut [f64],
+) {
     let mut which: Vec<usize> = (0..x.len()).filter(|&i| roles[i] == Role::Split).collect();
     for _ in 0..3 {
-        let se = lm(pb, x, best, &which);
+        let (se, spread) = lm(pb, x, best, &which);
         let weak: Vec<usize> = which
             .iter()
             .zip(&se)
@@ -450,8 +519,9 @@ fn fit_split(pb: &Problem, x: &mut [f64], best: &mut Score, roles: &mut [Role], 
             })
             .map(|(&i, _)| i)
             .collect();
-        for (&i, &e) in which.iter().zip(&se) {
+        for ((&i, &e), &d) in which.iter().zip(&se).zip(&spread) {
             se_out[i] = e;
+            spread_out[i] = d;
         }
         if weak.is_empty() {
             return;
@@ -630,13 +700,14 @@ pub fn search(pb: &Problem) -> Found {
     let prior = pb.score(&x);
     let mut best = prior;
     let mut std_error = vec![f64::INFINITY; x.len()];
+    let mut run_spread = vec![f64::INFINITY; x.len()];
     let decision: Vec<usize> = (0..x.len())
         .filter(|&i| matches!(roles[i], Role::Decision | Role::SplitThreshold))
         .collect();
     coordinate_scans(pb, &mut x, &mut best, &decision);
-    fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
+    fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error, &mut run_spread);
     refine(pb, &mut x, &mut best, &decision);
-    fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error);
+    fit_split(pb, &mut x, &mut best, &mut roles, &mut std_error, &mut run_spread);
     let mut settled = settle(pb, &mut x, &mut best, &decision);
     // Never worse than the prior on the fitting runs (resetting weak split
     // values can lose what the others gained around them).
@@ -651,6 +722,7 @@ pub fn search(pb: &Problem) -> Found {
         x,
         roles,
         std_error,
+        run_spread,
         plausible,
         prior,
         best,

@@ -127,6 +127,26 @@ fn v3_round_trip() {
         a <= 62.0 * V_HYB_SCALE && 62.0 * V_HYB_SCALE <= b,
         "v_hyb_cs at 500 N·m fits as well in {a}..{b}"
     );
+    // The LPS cells fitted by least squares: the report's uncertainty covers
+    // the truth. The standard error alone does not (the 3rd-gear cell at
+    // 500 N·m is 39.5 ± 5.0 N·m against the truth's 58.5): the residual is
+    // not noise but the open-loop reconstruction's misfit, which shows as
+    // the fitting runs disagreeing with each other.
+    for v in r.values.iter().filter(|v| v.role == Role::Split) {
+        let truth = v.prior * LPS_SCALE;
+        let se = v.plausible.map(|(a, b)| 0.5 * (b - a)).unwrap_or(f64::INFINITY);
+        let spread = v.run_spread.expect("four fitting runs inform each split value");
+        eprintln!(
+            "{}: {:.1} ± {:.1} (runs ± {:.1}), truth {truth:.1}",
+            v.name, v.fitted, se, spread
+        );
+        assert!(
+            (v.fitted - truth).abs() <= 3.0 * se.max(spread),
+            "{}: {} ± {se} (runs ± {spread}) against the truth's {truth}",
+            v.name,
+            v.fitted
+        );
+    }
     // Cells the runs never reach keep their prior and say so.
     let first_gear = r.values.iter().filter(|v| v.name.starts_with("trq_lps[g=1,"));
     for v in first_gear {
