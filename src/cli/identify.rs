@@ -112,7 +112,7 @@ fn text(r: &Report) -> String {
             .unwrap_or_default();
         let spread = v
             .run_spread
-            .map(|d| format!("  runs disagree by ±{}", identify::emit::short(d)))
+            .map(|d| format!("  cross-fit spread ±{}", identify::emit::short(d)))
             .unwrap_or_default();
         let _ = writeln!(
             o,

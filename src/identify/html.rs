@@ -399,7 +399,7 @@ pub fn page(r: &Report, p: &Pictures) -> String {
                 .map(|(a, b)| format!("{}…{}", super::emit::short(a), super::emit::short(b)))
                 .unwrap_or_default()
                 + &v.run_spread
-                    .map(|d| format!(" (runs ±{})", super::emit::short(d)))
+                    .map(|d| format!(" (cross-fit ±{})", super::emit::short(d)))
                     .unwrap_or_default(),
             esc(&v.unit),
             v.role,

@@ -47,8 +47,9 @@ pub struct ValueReport {
     /// do not pin the value. Split values: ± one standard error.
     pub plausible: Option<(f64, f64)>,
     /// Split values: how far the fitting runs disagree on the value, as a
-    /// leave-one-run-out jackknife (cross-fitted within the fitting runs,
-    /// in the value's unit; `None` with fewer than three runs informing it).
+    /// leave-one-run-out jackknife (four blocks of time with fewer than
+    /// three runs; cross-fitted within the fitting data, in the value's
+    /// unit; `None` with fewer than three groups informing it).
     /// A misfit between model and car shows here and not in the standard
     /// error, which assumes the residual is noise.
     pub run_spread: Option<f64>,

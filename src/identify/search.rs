@@ -440,8 +440,10 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> (Vec<f6
     (se, spread)
 }
 
-/// How many of the kept rows each run with a logged machine power holds,
-/// in the order `residuals` lists them.
+/// The groups the jackknife leaves out, as numbers of consecutive kept rows
+/// in the order `residuals` lists them: each run with a logged machine
+/// power; with fewer than three such runs, four equal blocks of time
+/// instead (one long test says more about its phases than about noise).
 fn run_rows(pb: &Problem, keep: &[bool]) -> Vec<usize> {
     let mut out = Vec::new();
     let mut j = 0;
@@ -450,8 +452,17 @@ fn run_rows(pb: &Problem, keep: &[bool]) -> Vec<usize> {
         out.push(keep[j..j + n].iter().filter(|&&k| k).count());
         j += n;
     }
+    if out.len() < 3 {
+        let total: usize = out.iter().sum();
+        out = (0..JACK_BLOCKS)
+            .map(|b| (b + 1) * total / JACK_BLOCKS - b * total / JACK_BLOCKS)
+            .collect();
+    }
     out
 }
+
+/// Blocks of time the jackknife uses when there are fewer than three runs.
+const JACK_BLOCKS: usize = 4;
 
 /// Leave-one-run-out jackknife of the split values, linearised at the
 /// present point: for each run left out, the Gauss–Newton step the other
