@@ -11,8 +11,9 @@
 //! snapshotted; this form is built from it after `verify` and computes the
 //! same IEEE operations in the same order (`tests/it/vm_vs_ir.rs`).
 //!
-//! Where a comparison only feeds the conditional jump right after it (its
-//! temporary is read nowhere else), the pair becomes one instruction.
+//! Two fusions make fewer, shorter links (see [`plan`]): a comparison with
+//! the conditional jump that tests it, and a chain of `&&` (or `||`)
+//! gathered into one instruction.
 
 use crate::bytecode::liveness::{live_before, reads_writes};
 use crate::bytecode::op::Op;
@@ -20,7 +21,6 @@ use crate::bytecode::Chunk;
 use crate::lower::ir::{SlotKind, Table};
 use crate::sema::ops;
 
-/// `(instruction, slot file, table pool)`.
 /// `(instruction, slot file, table pool, depth left) -> where to resume`:
 /// a handler continues by calling the next handler in tail position
 /// while `depth left` > 0, else returns the next instruction to the loop
@@ -31,8 +31,9 @@ type Handler = unsafe fn(*const Ins, *mut f64, *const Table, u32) -> *const Ins;
 /// Instructions run by tail calls before the loop in `run` takes over again.
 const DEPTH: u32 = 64;
 
-/// One instruction: its handler and operands. `k` is a forward jump
-/// distance, a state number or a table index, as the handler reads it.
+/// One instruction: its handler and operands (slots, or a state number
+/// where the handler says so); `k` is a forward jump distance or a table
+/// index.
 #[derive(Clone, Copy)]
 struct Ins {
     f: Handler,
@@ -335,17 +336,22 @@ macro_rules! unary {
     )*};
 }
 
-macro_rules! jump_unless {
-    ($($name:ident => |$x:ident, $y:ident| $e:expr;)*) => {$(
+macro_rules! fall_through_if {
+    ($($name:ident => |$o:ident, $s:ident| $e:expr;)*) => {$(
         unsafe fn $name(i: *const Ins, s: *mut f64, t: *const Table, d: u32) -> *const Ins {
             unsafe {
-                let o = &*i;
-                let ($x, $y) = (*s.add(o.a as usize), *s.add(o.b as usize));
-                let n = if $e { i.add(1) } else { i.add(o.k as usize) };
+                let ($o, $s) = (&*i, s);
+                let n = if $e { i.add(1) } else { i.add($o.k as usize) };
                 next!(n, s, t, d)
             }
         }
     )*};
+}
+
+/// The value in slot `x`.
+#[inline(always)]
+unsafe fn at(s: *mut f64, x: u16) -> f64 {
+    unsafe { *s.add(usize::from(x)) }
 }
 
 #[inline(always)]
@@ -411,19 +417,20 @@ unary! {
     tick => |x| x + 1.0;
 }
 
-// A comparison fused with the jump that tests it: falls through when it
-// holds, as `JumpIfFalse` on its 1.0 / 0.0 would.
-jump_unless! {
-    jump_unless_lt => |x, y| x < y;
-    jump_unless_le => |x, y| x <= y;
-    jump_unless_gt => |x, y| x > y;
-    jump_unless_ge => |x, y| x >= y;
-    jump_unless_eq => |x, y| x == y;
-    jump_unless_ne => |x, y| x != y;
+// The conditional jumps fall through where the bytecode's would, and jump
+// otherwise (NaN included): `JumpIfFalse` on s[a] == 0, `JumpIfNotState` on
+// s[a] != state, and a comparison fused with the `JumpIfFalse` on its flag.
+fall_through_if! {
+    jump_if_false => |o, s| at(s, o.a) != 0.0;
+    jump_if_not_state => |o, s| at(s, o.a) == f64::from(o.b);
+    jump_unless_lt => |o, s| at(s, o.a) < at(s, o.b);
+    jump_unless_le => |o, s| at(s, o.a) <= at(s, o.b);
+    jump_unless_gt => |o, s| at(s, o.a) > at(s, o.b);
+    jump_unless_ge => |o, s| at(s, o.a) >= at(s, o.b);
+    jump_unless_eq => |o, s| at(s, o.a) == at(s, o.b);
+    jump_unless_ne => |o, s| at(s, o.a) != at(s, o.b);
 }
 
-// Both values are loaded and blended by the condition's mask: a load
-// whose address depends on the condition would wait for it.
 unsafe fn select(i: *const Ins, s: *mut f64, t: *const Table, d: u32) -> *const Ins {
     unsafe {
         let o = &*i;
@@ -462,30 +469,6 @@ unsafe fn lookup2(i: *const Ins, s: *mut f64, t: *const Table, d: u32) -> *const
 unsafe fn jump(i: *const Ins, s: *mut f64, t: *const Table, d: u32) -> *const Ins {
     unsafe {
         let n = i.add((*i).k as usize);
-        next!(n, s, t, d)
-    }
-}
-
-unsafe fn jump_if_false(i: *const Ins, s: *mut f64, t: *const Table, d: u32) -> *const Ins {
-    unsafe {
-        let o = &*i;
-        let n = if *s.add(o.a as usize) == 0.0 {
-            i.add(o.k as usize)
-        } else {
-            i.add(1)
-        };
-        next!(n, s, t, d)
-    }
-}
-
-unsafe fn jump_if_not_state(i: *const Ins, s: *mut f64, t: *const Table, d: u32) -> *const Ins {
-    unsafe {
-        let o = &*i;
-        let n = if *s.add(o.a as usize) != f64::from(o.b) {
-            i.add(o.k as usize)
-        } else {
-            i.add(1)
-        };
         next!(n, s, t, d)
     }
 }
@@ -599,28 +582,16 @@ mod tests {
             let got = run(chunk(&[v[0], v[1], v[2], v[3], -1.0], 2, code.clone()))[4];
             assert_eq!(got.to_bits(), want.to_bits(), "{v:?}");
         }
-        // An operand written between the links: the first link stays.
-        let rewritten = chunk(
-            &[1.0, 1.0, 0.0, 0.0, -1.0],
-            2,
-            vec![
-                Op::And { dst: 5, a: 0, b: 1 },
-                Op::Copy { dst: 0, src: 2 },
-                Op::And { dst: 4, a: 5, b: 2 },
-            ],
-        );
-        assert_eq!(plan(&rewritten), vec![Plan::Keep, Plan::Keep, Plan::Keep]);
-        // A link read elsewhere keeps its write.
-        let shared = chunk(
-            &[1.0, 1.0, 1.0, 0.0, -1.0],
-            2,
-            vec![
-                Op::And { dst: 5, a: 0, b: 1 },
-                Op::Copy { dst: 3, src: 5 },
-                Op::And { dst: 4, a: 5, b: 2 },
-            ],
-        );
-        assert_eq!(plan(&shared), vec![Plan::Keep, Plan::Keep, Plan::Keep]);
+        // Between the links, an operand rewritten or the link read
+        // elsewhere: the first link stays.
+        for between in [Op::Copy { dst: 0, src: 2 }, Op::Copy { dst: 3, src: 5 }] {
+            let c = chunk(
+                &[1.0, 1.0, 1.0, 0.0, -1.0],
+                2,
+                vec![Op::And { dst: 5, a: 0, b: 1 }, between, Op::And { dst: 4, a: 5, b: 2 }],
+            );
+            assert_eq!(plan(&c), vec![Plan::Keep, Plan::Keep, Plan::Keep], "{between:?}");
+        }
         // Five operands: four gathered, the fifth by the last link.
         let long = chunk(
             &[1.0, 1.0, 1.0, 1.0, 1.0, -1.0],
