@@ -272,18 +272,8 @@ fn run_one(text: &str, dt: f64, rng: &mut Rng) -> Result<bool, String> {
                 for (k, x) in inputs.iter().enumerate() {
                     let want = it.step(x);
                     vm.run(x);
-                    let named = c.ir.slots.len();
-                    let differ = want
-                        .iter()
-                        .zip(vm.output_values())
-                        .any(|(a, b)| a.to_bits() != b.to_bits())
-                        || it.slots[..named]
-                            .iter()
-                            .zip(&vm.slots()[..named])
-                            .any(|(a, b)| a.to_bits() != b.to_bits());
-                    if differ {
-                        return Err(format!("the VM differs from the IR interpreter at step {k}"));
-                    }
+                    crate::common::vm_equals_ir(&c.ir, &want, &it.slots, &vm)
+                        .map_err(|e| format!("the VM differs from the IR interpreter at step {k}: {e}"))?;
                 }
             }
             // Every tenth mutant also runs as native code, bit for bit the interpreter.

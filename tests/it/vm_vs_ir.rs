@@ -50,9 +50,9 @@ fn vm_matches_interpreter_bit_for_bit() {
             for (k, inp) in trace(seed, 3000).iter().enumerate() {
                 let want = it.step(inp);
                 vm.run(inp);
-                let got: Vec<f64> = vm.output_values().collect();
-                let same = want.iter().zip(&got).all(|(a, b)| a.to_bits() == b.to_bits());
-                assert!(same, "{} seed {seed} step {k}: IR {want:?} VM {got:?}", src.name);
+                if let Err(e) = common::vm_equals_ir(&compiled.ir, &want, &it.slots, &vm) {
+                    panic!("{} seed {seed} step {k}: {e}", src.name);
+                }
                 #[cfg(feature = "jit")]
                 {
                     // The outputs and the state carried between steps (signals,
@@ -77,16 +77,6 @@ fn vm_matches_interpreter_bit_for_bit() {
                     );
                     assert_eq!(native.clamped_inputs(), vm.clamped_inputs());
                     assert_eq!(native.faults(), vm.faults());
-                }
-                // Every named slot too (the VM has temporaries above them).
-                for (i, s) in compiled.ir.slots.iter().enumerate() {
-                    assert_eq!(
-                        it.slots[i].to_bits(),
-                        vm.slots()[i].to_bits(),
-                        "{} seed {seed} step {k}: slot {}",
-                        src.name,
-                        s.name
-                    );
                 }
             }
         }

@@ -84,3 +84,20 @@ pub fn proptest_config(cases: u32) -> proptest::test_runner::Config {
         ..proptest::test_runner::Config::default()
     }
 }
+
+/// The VM against the IR reference interpreter after one step of both:
+/// the outputs (`want`, the interpreter's) and every named slot to the
+/// bit (the VM's slots above the IR's are its temporaries). `Err` names
+/// the first difference.
+pub fn vm_equals_ir(ir: &emsc::lower::ir::Ir, want: &[f64], ir_slots: &[f64], vm: &emsc::vm::Vm) -> Result<(), String> {
+    let got: Vec<f64> = vm.output_values().collect();
+    if want.len() != got.len() || want.iter().zip(&got).any(|(a, b)| a.to_bits() != b.to_bits()) {
+        return Err(format!("outputs: IR {want:?} VM {got:?}"));
+    }
+    for (i, s) in ir.slots.iter().enumerate() {
+        if ir_slots[i].to_bits() != vm.slots()[i].to_bits() {
+            return Err(format!("slot {}: IR {} VM {}", s.name, ir_slots[i], vm.slots()[i]));
+        }
+    }
+    Ok(())
+}
