@@ -10,7 +10,9 @@
 //!    grid, then a fine one around the best), twice;
 //! 3. split values: Levenberg–Marquardt on the power residual of the steps
 //!    where the replica's engine state is the log's (the power is smooth,
-//!    piecewise linear, in them);
+//!    piecewise linear, in them), away from the log's gear changes (a sample
+//!    that straddles a shift holds its torque interruption, which the
+//!    replay cannot have);
 //! 4. decision values again: Nelder–Mead (argmin) from the scanned point;
 //! 5. settling: a decision value the runs do not pin (its cost stays flat
 //!    over part of its range) is moved, within that flat part, towards its
@@ -23,7 +25,7 @@
 
 use super::free::{calibration, table_span, Free, Target};
 use super::log_inputs::LogRun;
-use super::metrics::{near_transitions, smooth, Tally};
+use super::metrics::{near_shifts, near_transitions, smooth, Tally};
 use super::replay::{replay, Decisions};
 use crate::compile::{compile, CompileInput};
 use crate::diag::SourceFile;
@@ -176,8 +178,12 @@ impl<'a> Problem<'a> {
     /// in `keep`, each the mean over the kept steps within ±2.5 s (a 1 Hz log
     /// samples the split's one-step transients at random; averaging only
     /// over kept steps keeps the other steps' errors out).
-    fn residuals(&self, x: &[f64], keep: &[bool], scale: f64) -> Option<Vec<f64>> {
-        self.run_all(x)?;
+    fn residuals(&self, x: &[f64], keep: &[bool], scale: f64) -> Option<(Score, Vec<f64>)> {
+        let t = self.run_all(x)?;
+        let score = Score {
+            disagreement: t.disagreement(),
+            power_error: t.power_error(),
+        };
         let bufs = self.bufs.borrow();
         let mut r = Vec::with_capacity(keep.len());
         let mut j = 0;
@@ -199,7 +205,7 @@ impl<'a> Problem<'a> {
             }
             j += n;
         }
-        Some(r)
+        Some((score, r))
     }
 
     fn span_of(&self, f: &Free) -> (f64, f64) {
@@ -348,16 +354,17 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> (Vec<f6
                 .filter(|((l, _), _)| l.machine_power_w.is_some())
                 .flat_map(|((l, b), m)| {
                     let near = near_transitions(&l.engine_on, l.dt_s);
+                    let shifting = near_shifts(l);
                     (0..l.n())
                         .map(move |k| {
                             let counted = m.as_ref().is_none_or(|m| m.get(k).copied().unwrap_or(false));
-                            counted && l.engine_on[k] == b.engine_on[k] && !near[k]
+                            counted && l.engine_on[k] == b.engine_on[k] && !near[k] && !shifting[k]
                         })
                         .collect::<Vec<_>>()
                 })
                 .collect()
         };
-        let Some(r0) = pb.residuals(x, &keep, scale) else {
+        let Some((_, r0)) = pb.residuals(x, &keep, scale) else {
             return (se, spread);
         };
         let mut jac = nalgebra::DMatrix::<f64>::zeros(r0.len(), m);
@@ -367,7 +374,7 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> (Vec<f6
             let mut xp = x.to_vec();
             xp[i] = if x[i] + h <= hi { x[i] + h } else { x[i] - h };
             let dh = xp[i] - x[i];
-            let Some(rp) = pb.residuals(&xp, &keep, scale) else {
+            let Some((_, rp)) = pb.residuals(&xp, &keep, scale) else {
                 continue;
             };
             if rp.len() != r0.len() {
@@ -423,8 +430,13 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> (Vec<f6
                 let (lo, hi) = pb.span_of(&pb.free[i]);
                 xn[i] = (x[i] + step[c]).clamp(lo, hi);
             }
-            let s = pb.score(&xn);
-            if s.cost() < best.cost() - 1e-12 {
+            // Judged on the least-squares objective itself: the search's
+            // cost also counts the samples around shifts, which the fit
+            // leaves out on purpose.
+            let better = pb.residuals(&xn, &keep, scale).filter(|(_, rn)| {
+                rn.len() == r.len() && rn.iter().map(|v| v * v).sum::<f64>() < r.norm_squared() - 1e-15
+            });
+            if let Some((s, _)) = better {
                 *best = s;
                 x.copy_from_slice(&xn);
                 mu = (mu * 0.3).max(1e-9);

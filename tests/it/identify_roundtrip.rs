@@ -128,10 +128,11 @@ fn v3_round_trip() {
         "v_hyb_cs at 500 N·m fits as well in {a}..{b}"
     );
     // The LPS cells fitted by least squares: the report's uncertainty covers
-    // the truth. The standard error alone does not (the 3rd-gear cell at
-    // 500 N·m is 39.5 ± 5.0 N·m against the truth's 58.5): the residual is
-    // not noise but the open-loop reconstruction's misfit, which shows as
-    // the fitting runs disagreeing with each other.
+    // the truth. The residual is not noise but the open-loop
+    // reconstruction's misfit, which shows as the fitting runs disagreeing
+    // with each other (before the fit left out the samples around gear
+    // changes, the 3rd-gear cell at 500 N·m was 39.5 ± 5.0 N·m against the
+    // truth's 58.5, the runs at ± 9.1).
     for v in r.values.iter().filter(|v| v.role == Role::Split) {
         let truth = v.prior * LPS_SCALE;
         let se = v.plausible.map(|(a, b)| 0.5 * (b - a)).unwrap_or(f64::INFINITY);
@@ -143,6 +144,15 @@ fn v3_round_trip() {
         assert!(
             (v.fitted - truth).abs() <= 3.0 * se.max(spread),
             "{}: {} ± {se} (runs ± {spread}) against the truth's {truth}",
+            v.name,
+            v.fitted
+        );
+        // And near it: the 5 % holds for the cells at 0 N·m; the
+        // 4th-gear cell at 500 N·m is 11 % low (the 3rd-gear one was 32 %
+        // low while the shift samples counted).
+        assert!(
+            (v.fitted / truth - 1.0).abs() <= 0.12,
+            "{}: {} against the truth's {truth}",
             v.name,
             v.fitted
         );

@@ -266,6 +266,16 @@ pub fn measured_with_pedal(truth: &str, s: &Spec, seed: u64) -> Run {
     measured_logging(vehicle_of(V3), truth, s, seed, true)
 }
 
+/// `EMSC_SEED_OFFSET=N` shifts every log's noise seed by N, to see how a
+/// round trip's figures depend on the noise (docs/identify.md quotes the
+/// offsets 1000, 2000 and 3000 beside the test's own 0).
+fn seed_offset() -> u64 {
+    std::env::var("EMSC_SEED_OFFSET")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0)
+}
+
 fn measured_logging(vehicle: Vehicle, truth: &str, s: &Spec, seed: u64, pedal: bool) -> Run {
     let st = setup_with_vehicle(vehicle, truth, DT_TRUTH, s.soc0_pct);
     let cyc = cycle_of(s).resample(DT_TRUTH).unwrap();
@@ -286,7 +296,7 @@ fn measured_logging(vehicle: Vehicle, truth: &str, s: &Spec, seed: u64, pedal: b
         noise.push(0.0);
     }
     let data: Vec<&[f64]> = cols.iter().map(|c| tr.by_name(c).unwrap()).collect();
-    let mut rng = Rng(seed);
+    let mut rng = Rng(seed + seed_offset());
     let mut csv = format!("time_s,{}\n", cols.join(","));
     let every = (1.0 / DT_TRUTH).round() as usize;
     let n = tr.by_name("time_s").unwrap().len();
