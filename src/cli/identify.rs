@@ -90,7 +90,22 @@ fn text(r: &Report) -> String {
         let _ = writeln!(o, "held out:  {}", r.holdout_runs.join(", "));
     }
     let _ = writeln!(o, "\nvalues ({} strategy compiles + replays):", r.evaluations);
-    for v in &r.values {
+    for entry in identify::listing::listing(&r.values) {
+        let v = match entry {
+            identify::listing::Listed::One(v) => v,
+            identify::listing::Listed::Kept { table, cells } => {
+                let _ = writeln!(
+                    o,
+                    "  {table}: {} cells not identifiable from these runs, prior kept:",
+                    cells.len()
+                );
+                let coords: Vec<&str> = cells.iter().map(|c| identify::listing::coordinates(&c.name)).collect();
+                for line in coords.chunks(6) {
+                    let _ = writeln!(o, "      {}", line.join("; "));
+                }
+                continue;
+            }
+        };
         let range = match (v.lo, v.hi) {
             (Some(a), Some(b)) => format!("[{a}, {b}]"),
             _ => "unbounded".into(),
@@ -100,14 +115,18 @@ fn text(r: &Report) -> String {
             (_, true) => "  AT A BOUND of its range",
             _ => "",
         };
+        // A split value's `plausible` is ± one standard error around it.
         let plausible = v
             .plausible
-            .map(|(a, b)| {
-                format!(
+            .map(|(a, b)| match v.role {
+                identify::search::Role::Split => {
+                    format!("  ± {} (one standard error)", identify::emit::short(0.5 * (b - a)))
+                }
+                _ => format!(
                     "  fits as well: {}..{}",
                     identify::emit::short(a),
                     identify::emit::short(b)
-                )
+                ),
             })
             .unwrap_or_default();
         let spread = v

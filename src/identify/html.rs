@@ -387,8 +387,31 @@ pub fn page(r: &Report, p: &Pictures) -> String {
         agreement_row(&mut s, "held-out runs, prior", a, None);
         agreement_row(&mut s, "held-out runs, identified", b, r.baseline.holdout);
     }
-    s += "</table><h2>Values</h2><table><tr><th>value</th><th>prior</th><th>identified</th><th>fits as well</th><th>unit</th><th>role</th></tr>";
-    for v in &r.values {
+    s += "</table><h2>Values</h2><table><tr><th>value</th><th>prior</th><th>identified</th><th>fits as well (decision) / ± standard error (split)</th><th>unit</th><th>role</th></tr>";
+    for entry in super::listing::listing(&r.values) {
+        let v = match entry {
+            super::listing::Listed::One(v) => v,
+            super::listing::Listed::Kept { table, cells } => {
+                let coords: Vec<String> = cells
+                    .iter()
+                    .map(|c| {
+                        format!(
+                            "{} ({})",
+                            esc(super::listing::coordinates(&c.name)),
+                            super::emit::short(c.prior)
+                        )
+                    })
+                    .collect();
+                let _ = write!(
+                    s,
+                    "<tr><td colspan=\"5\"><details><summary>{} — {} cells these runs do not identify: prior kept</summary>{}</details></td><td>Unidentified</td></tr>",
+                    esc(table),
+                    cells.len(),
+                    coords.join("; ")
+                );
+                continue;
+            }
+        };
         let _ = write!(
             s,
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:?}{}</td></tr>",
@@ -396,7 +419,10 @@ pub fn page(r: &Report, p: &Pictures) -> String {
             super::emit::short(v.prior),
             super::emit::short(v.fitted),
             v.plausible
-                .map(|(a, b)| format!("{}…{}", super::emit::short(a), super::emit::short(b)))
+                .map(|(a, b)| match v.role {
+                    super::search::Role::Split => format!("± {}", super::emit::short(0.5 * (b - a))),
+                    _ => format!("{}…{}", super::emit::short(a), super::emit::short(b)),
+                })
                 .unwrap_or_default()
                 + &v.run_spread
                     .map(|d| format!(" (cross-fit ±{})", super::emit::short(d)))

@@ -11,6 +11,7 @@ pub mod emit;
 pub mod error;
 pub mod free;
 pub mod html;
+pub mod listing;
 pub mod log_inputs;
 pub mod metrics;
 pub mod pictures;

@@ -58,6 +58,8 @@ fn v3_round_trip() {
     }
     let page = identify::html::page(r, &found.pictures);
     assert!(page.contains("<svg") && !page.contains("plot failed"));
+    // The 41 LPS cells these runs leave unidentified are one row, not 41.
+    assert!(page.contains("<summary>trq_lps — ") && !page.contains("<td>trq_lps[g=1, trq=0]</td>"));
     for v in &r.values {
         eprintln!(
             "{:<28} {:>8.3} -> {:>8.3} {:?} {:?}",
