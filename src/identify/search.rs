@@ -21,7 +21,10 @@
 //!    table keeps its prior's shape instead of where the search wandered.
 //!
 //! The result is never worse than the prior on the fitting runs: the best
-//! point seen is kept (settling may give up at most [`SETTLE_COST`] of it).
+//! point seen is kept, less what settling may give up (at most
+//! [`SETTLE_COST`]) and what a split step may (it is judged on the split
+//! fit's own residual, which leaves the shift samples out), and the prior
+//! is taken instead if the end is worse than it.
 
 use super::free::{calibration, table_span, Free, Target};
 use super::log_inputs::LogRun;
