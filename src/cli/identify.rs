@@ -96,10 +96,20 @@ fn text(r: &Report) -> String {
             identify::listing::Listed::Kept { table, cells } => {
                 let _ = writeln!(
                     o,
-                    "  {table}: {} cells not identifiable from these runs, prior kept:",
-                    cells.len()
+                    "  {table}: {} cells not identifiable from these runs, prior kept ({}):",
+                    cells.len(),
+                    cells[0].unit
                 );
-                let coords: Vec<&str> = cells.iter().map(|c| identify::listing::coordinates(&c.name)).collect();
+                let coords: Vec<String> = cells
+                    .iter()
+                    .map(|c| {
+                        format!(
+                            "{} ({})",
+                            identify::listing::coordinates(&c.name),
+                            identify::emit::short(c.prior)
+                        )
+                    })
+                    .collect();
                 for line in coords.chunks(6) {
                     let _ = writeln!(o, "      {}", line.join("; "));
                 }

@@ -387,7 +387,7 @@ pub fn page(r: &Report, p: &Pictures) -> String {
         agreement_row(&mut s, "held-out runs, prior", a, None);
         agreement_row(&mut s, "held-out runs, identified", b, r.baseline.holdout);
     }
-    s += "</table><h2>Values</h2><table><tr><th>value</th><th>prior</th><th>identified</th><th>fits as well (decision) / ± standard error (split)</th><th>unit</th><th>role</th></tr>";
+    s += "</table><h2>Values</h2><table><tr><th>value</th><th>prior</th><th>identified</th><th>fits as well (decision, split threshold) / ± standard error (split)</th><th>unit</th><th>role</th></tr>";
     for entry in super::listing::listing(&r.values) {
         let v = match entry {
             super::listing::Listed::One(v) => v,
@@ -404,9 +404,10 @@ pub fn page(r: &Report, p: &Pictures) -> String {
                     .collect();
                 let _ = write!(
                     s,
-                    "<tr><td colspan=\"5\"><details><summary>{} — {} cells these runs do not identify: prior kept</summary>{}</details></td><td>Unidentified</td></tr>",
+                    "<tr><td colspan=\"5\"><details><summary>{} — {} cells these runs do not identify: prior kept ({})</summary>{}</details></td><td>Unidentified</td></tr>",
                     esc(table),
                     cells.len(),
+                    esc(&cells[0].unit),
                     coords.join("; ")
                 );
                 continue;

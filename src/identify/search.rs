@@ -741,6 +741,9 @@ pub fn search(pb: &Problem) -> Found {
         x = pb.free.iter().map(|f| f.prior).collect();
         best = prior;
         settled = None;
+        // The split values' errors were taken at a point no longer kept.
+        std_error.fill(f64::INFINITY);
+        run_spread.fill(f64::INFINITY);
     }
     let plausible = settled.unwrap_or_else(|| plausible_ranges(pb, &x, &best, &decision));
     let evaluations = *pb.evaluations.borrow();

@@ -149,11 +149,11 @@ fn v3_round_trip() {
             v.name,
             v.fitted
         );
-        // And near it: the 5 % holds for the cells at 0 N·m; the
-        // 4th-gear cell at 500 N·m is 11 % low (the 3rd-gear one was 32 %
-        // low while the shift samples counted).
+        // And near it: the 5 % or 5 N·m holds for the cells at
+        // 0 N·m; the 4th-gear cell at 500 N·m is 11 % low (the 3rd-gear one
+        // was 32 % low while the shift samples counted).
         assert!(
-            (v.fitted / truth - 1.0).abs() <= 0.12,
+            (v.fitted - truth).abs() <= 0.12 * truth.abs().max(1.0),
             "{}: {} against the truth's {truth}",
             v.name,
             v.fitted
