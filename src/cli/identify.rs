@@ -100,17 +100,7 @@ fn text(r: &Report) -> String {
                     cells.len(),
                     cells[0].unit
                 );
-                let coords: Vec<String> = cells
-                    .iter()
-                    .map(|c| {
-                        format!(
-                            "{} ({})",
-                            identify::listing::coordinates(&c.name),
-                            identify::emit::short(c.prior)
-                        )
-                    })
-                    .collect();
-                for line in coords.chunks(6) {
+                for line in identify::listing::cell_labels(&cells).chunks(6) {
                     let _ = writeln!(o, "      {}", line.join("; "));
                 }
                 continue;
@@ -125,20 +115,15 @@ fn text(r: &Report) -> String {
             (_, true) => "  AT A BOUND of its range",
             _ => "",
         };
-        // A split value's `plausible` is ± one standard error around it.
-        let plausible = v
-            .plausible
-            .map(|(a, b)| match v.role {
-                identify::search::Role::Split => {
-                    format!("  ± {} (one standard error)", identify::emit::short(0.5 * (b - a)))
-                }
-                _ => format!(
-                    "  fits as well: {}..{}",
-                    identify::emit::short(a),
-                    identify::emit::short(b)
-                ),
-            })
-            .unwrap_or_default();
+        let plausible = match (v.std_error(), v.plausible) {
+            (Some(se), _) => format!("  ± {} (one standard error)", identify::emit::short(se)),
+            (None, Some((a, b))) => format!(
+                "  fits as well: {}..{}",
+                identify::emit::short(a),
+                identify::emit::short(b)
+            ),
+            (None, None) => String::new(),
+        };
         let spread = v
             .run_spread
             .map(|d| format!("  cross-fit spread ±{}", identify::emit::short(d)))

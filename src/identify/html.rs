@@ -392,23 +392,13 @@ pub fn page(r: &Report, p: &Pictures) -> String {
         let v = match entry {
             super::listing::Listed::One(v) => v,
             super::listing::Listed::Kept { table, cells } => {
-                let coords: Vec<String> = cells
-                    .iter()
-                    .map(|c| {
-                        format!(
-                            "{} ({})",
-                            esc(super::listing::coordinates(&c.name)),
-                            super::emit::short(c.prior)
-                        )
-                    })
-                    .collect();
                 let _ = write!(
                     s,
                     "<tr><td colspan=\"5\"><details><summary>{} — {} cells these runs do not identify: prior kept ({})</summary>{}</details></td><td>Unidentified</td></tr>",
                     esc(table),
                     cells.len(),
                     esc(&cells[0].unit),
-                    coords.join("; ")
+                    esc(&super::listing::cell_labels(&cells).join("; "))
                 );
                 continue;
             }
@@ -419,15 +409,14 @@ pub fn page(r: &Report, p: &Pictures) -> String {
             esc(&v.name),
             super::emit::short(v.prior),
             super::emit::short(v.fitted),
-            v.plausible
-                .map(|(a, b)| match v.role {
-                    super::search::Role::Split => format!("± {}", super::emit::short(0.5 * (b - a))),
-                    _ => format!("{}…{}", super::emit::short(a), super::emit::short(b)),
-                })
-                .unwrap_or_default()
-                + &v.run_spread
-                    .map(|d| format!(" (cross-fit ±{})", super::emit::short(d)))
-                    .unwrap_or_default(),
+            match (v.std_error(), v.plausible) {
+                (Some(se), _) => format!("± {}", super::emit::short(se)),
+                (None, Some((a, b))) => format!("{}…{}", super::emit::short(a), super::emit::short(b)),
+                (None, None) => String::new(),
+            } + &v
+                .run_spread
+                .map(|d| format!(" (cross-fit ±{})", super::emit::short(d)))
+                .unwrap_or_default(),
             esc(&v.unit),
             v.role,
             if v.at_bound { " (at a bound)" } else { "" }

@@ -31,6 +31,14 @@ pub fn coordinates(name: &str) -> &str {
     }
 }
 
+/// The gathered cells as the reports print them: coordinates and prior.
+pub fn cell_labels(cells: &[&ValueReport]) -> Vec<String> {
+    cells
+        .iter()
+        .map(|c| format!("{} ({})", coordinates(&c.name), super::emit::short(c.prior)))
+        .collect()
+}
+
 /// `values` in their order, each table's unidentified cells gathered after
 /// its last cell (left as single lines where a table has only one).
 pub fn listing(values: &[ValueReport]) -> Vec<Listed<'_>> {

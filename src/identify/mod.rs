@@ -56,6 +56,16 @@ pub struct ValueReport {
     pub run_spread: Option<f64>,
 }
 
+impl ValueReport {
+    /// A split value's standard error (half its `plausible` range), in its unit.
+    pub fn std_error(&self) -> Option<f64> {
+        match (self.role, self.plausible) {
+            (Role::Split, Some((a, b))) => Some(0.5 * (b - a)),
+            _ => None,
+        }
+    }
+}
+
 /// Agreement of one run, before and after.
 #[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct RunReport {

@@ -71,6 +71,13 @@ impl Score {
     pub fn cost(&self) -> f64 {
         self.disagreement + POWER_WEIGHT * self.power_error
     }
+    /// The score of a replay's tally.
+    fn of(t: &Tally) -> Score {
+        Score {
+            disagreement: t.disagreement(),
+            power_error: t.power_error(),
+        }
+    }
     const WORST: Score = Score {
         disagreement: 1.0,
         power_error: 10.0,
@@ -150,13 +157,7 @@ impl<'a> Problem<'a> {
     }
 
     pub fn score(&self, x: &[f64]) -> Score {
-        match self.run_all(x) {
-            Some(t) => Score {
-                disagreement: t.disagreement(),
-                power_error: t.power_error(),
-            },
-            None => Score::WORST,
-        }
+        self.run_all(x).map_or(Score::WORST, |t| Score::of(&t))
     }
 
     /// Engine decisions of every counted step at `x` (for the probe).
@@ -183,10 +184,11 @@ impl<'a> Problem<'a> {
     /// over kept steps keeps the other steps' errors out).
     fn residuals(&self, x: &[f64], keep: &[bool], scale: f64) -> Option<(Score, Vec<f64>)> {
         let t = self.run_all(x)?;
-        let score = Score {
-            disagreement: t.disagreement(),
-            power_error: t.power_error(),
-        };
+        Some((Score::of(&t), self.buffered_residuals(keep, scale)))
+    }
+
+    /// [`Problem::residuals`] of the replays now in the buffers.
+    fn buffered_residuals(&self, keep: &[bool], scale: f64) -> Vec<f64> {
         let bufs = self.bufs.borrow();
         let mut r = Vec::with_capacity(keep.len());
         let mut j = 0;
@@ -208,7 +210,7 @@ impl<'a> Problem<'a> {
             }
             j += n;
         }
-        Some((score, r))
+        r
     }
 
     fn span_of(&self, f: &Free) -> (f64, f64) {
@@ -367,9 +369,8 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> (Vec<f6
                 })
                 .collect()
         };
-        let Some((_, r0)) = pb.residuals(x, &keep, scale) else {
-            return (se, spread);
-        };
+        // The buffers hold the replays at x: no second replay for r0.
+        let r0 = pb.buffered_residuals(&keep, scale);
         let mut jac = nalgebra::DMatrix::<f64>::zeros(r0.len(), m);
         for (c, &i) in which.iter().enumerate() {
             let (lo, hi) = pb.span_of(&pb.free[i]);

@@ -137,7 +137,7 @@ fn v3_round_trip() {
     // truth's 58.5, the runs at ± 9.1).
     for v in r.values.iter().filter(|v| v.role == Role::Split) {
         let truth = v.prior * LPS_SCALE;
-        let se = v.plausible.map(|(a, b)| 0.5 * (b - a)).unwrap_or(f64::INFINITY);
+        let se = v.std_error().unwrap_or(f64::INFINITY);
         let spread = v.run_spread.expect("four fitting runs inform each split value");
         eprintln!(
             "{}: {:.1} ± {:.1} (runs ± {:.1}), truth {truth:.1}",
