@@ -26,6 +26,7 @@ fn bench(c: &mut Criterion) {
                 holdout: &[],
                 held_windows: &[],
                 held_steps: &[],
+                first_guesses: false,
             })
             .unwrap()
         })

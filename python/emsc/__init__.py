@@ -302,9 +302,11 @@ def identify(
     holdout: Union[PathLike, Sequence[PathLike]] = (),
     held_out_windows: Sequence[str] = (),
     dt: Optional[float] = None,
+    first_guesses: bool = False,
 ) -> Dict[str, Any]:
     """``emsc identify``: ``{"report": …, "strategy": text}``, the report as ``--format json``
-    prints it and the identified strategy's text (what ``--emit`` writes)."""
+    prints it and the identified strategy's text (what ``--emit`` writes).
+    ``first_guesses=True`` is ``--first-guesses``."""
     report, text, warns = _native.identify(
         os.fspath(strategy),
         os.fspath(vehicle),
@@ -313,6 +315,7 @@ def identify(
         holdout=_paths(holdout),
         held_out_windows=list(held_out_windows),
         dt=dt,
+        first_guesses=bool(first_guesses),
     )
     _warn(warns)
     return {"report": json.loads(report), "strategy": text}

@@ -371,7 +371,7 @@ fn gap(
 
 /// `emsc identify`: the report (`--format json`) and the identified strategy's text.
 #[pyfunction]
-#[pyo3(signature = (strategy, vehicle, columns, runs, *, holdout=Vec::new(), held_out_windows=Vec::new(), dt=None))]
+#[pyo3(signature = (strategy, vehicle, columns, runs, *, holdout=Vec::new(), held_out_windows=Vec::new(), dt=None, first_guesses=false))]
 #[allow(clippy::too_many_arguments)]
 fn identify(
     py: Python<'_>,
@@ -382,6 +382,7 @@ fn identify(
     holdout: Vec<PathBuf>,
     held_out_windows: Vec<String>,
     dt: Option<f64>,
+    first_guesses: bool,
 ) -> PyResult<(String, String, Vec<String>)> {
     let req = app::identify::IdentifyRequest {
         strategy,
@@ -391,6 +392,7 @@ fn identify(
         holdout,
         held_out_windows,
         dt,
+        first_guesses,
     };
     let mut warnings = Warnings::default();
     let found = py

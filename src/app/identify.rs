@@ -18,6 +18,8 @@ pub struct IdentifyRequest {
     pub held_out_windows: Vec<String>,
     /// `None`: the step that suits the strategy's timers.
     pub dt: Option<f64>,
+    /// `--first-guesses`: start from values read off the runs (docs/identify.md).
+    pub first_guesses: bool,
 }
 
 /// What the request's files give: the strategy set up and the runs imported at its step.
@@ -47,6 +49,7 @@ pub fn identify(r: &IdentifyRequest, warn: Warn) -> miette::Result<Identified> {
         holdout: &l.holdout,
         held_windows: &windows,
         held_steps: &[],
+        first_guesses: r.first_guesses,
     })?)
 }
 

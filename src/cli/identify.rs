@@ -41,6 +41,12 @@ pub struct IdentifyArgs {
     /// Only replay the strategy as it is and report the agreement.
     #[arg(long)]
     pub replay_only: bool,
+    /// Start the search from values read off the runs (the speeds at the
+    /// car's engine starts and stops, the SOC it holds, …) where they fit
+    /// better than the strategy's own: for a strategy adapted from another
+    /// vehicle. On a prior already near the car it can overfit.
+    #[arg(long)]
+    pub first_guesses: bool,
     /// Step of the replay, s (the logs are resampled to it); by default the
     /// largest of 0.5, 0.2, 0.1, … s that gives the strategy's shortest
     /// timer at least three steps.
@@ -190,6 +196,18 @@ fn text(r: &Report) -> String {
             );
         }
     }
+    if !r.first_guesses.is_empty() {
+        let _ = writeln!(o, "\nsearch started from first guesses read off the fitting runs:");
+        for g in &r.first_guesses {
+            let _ = writeln!(
+                o,
+                "  {} = {}  ({})",
+                g.name,
+                identify::listing::guess_values(g),
+                g.source
+            );
+        }
+    }
     if !r.assumptions.is_empty() {
         let _ = writeln!(o, "\nassumed (not in the logs):");
         for a in &r.assumptions {
@@ -218,6 +236,7 @@ fn run(a: IdentifyArgs) -> miette::Result<()> {
         holdout: a.holdout,
         held_out_windows: a.held_out_windows,
         dt: a.dt,
+        first_guesses: a.first_guesses,
     };
     let warn = &mut |w: &str| eprint!("{w}");
     if a.replay_only {

@@ -126,6 +126,7 @@ pub(super) fn evaluate(
             holdout: &[],
             held_windows: &[],
             held_steps: &held,
+            first_guesses: false,
         })
     };
     // A target with a single block (or too short) leaves one parity

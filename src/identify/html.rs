@@ -422,7 +422,21 @@ pub fn page(r: &Report, p: &Pictures) -> String {
             if v.at_bound { " (at a bound)" } else { "" }
         );
     }
-    s += "</table><p>Plots of engine on/off show the held-out runs (without any: every run); red = engine on in the log, green = off, × = the identified replica decides otherwise.</p><h2>Engine on/off over speed × wheel torque request, with the fitted threshold tables</h2>";
+    s += "</table>";
+    if !r.first_guesses.is_empty() {
+        s += "<h2>First guesses the search started from (read off the fitting runs)</h2><table><tr><th>value</th><th>guess</th><th>from</th></tr>";
+        for g in &r.first_guesses {
+            let _ = write!(
+                s,
+                "<tr><td>{}</td><td>{}</td><td>{}</td></tr>",
+                esc(&g.name),
+                esc(&super::listing::guess_values(g)),
+                esc(&g.source)
+            );
+        }
+        s += "</table>";
+    }
+    s += "<p>Plots of engine on/off show the held-out runs (without any: every run); red = engine on in the log, green = off, × = the identified replica decides otherwise.</p><h2>Engine on/off over speed × wheel torque request, with the fitted threshold tables</h2>";
     svg(&mut s, |o| decision_plane(p, o));
     s += "<h2>Engine on/off over speed × wheel power request, with the fitted speed and power thresholds</h2>";
     svg(&mut s, |o| power_plane(p, o));

@@ -66,6 +66,25 @@ pub fn listing(values: &[ValueReport]) -> Vec<Listed<'_>> {
     out
 }
 
+/// A first guess's numbers as the reports give them: `41.2 kWh` for a
+/// param, `trq=0: 40, trq=500: 33.1 km/h` for table cells.
+pub fn guess_values(g: &super::FirstGuess) -> String {
+    let shown: Vec<String> = g
+        .values
+        .iter()
+        .zip(&g.cells)
+        .map(|(v, c)| {
+            let v = super::emit::short(*v);
+            if table_of(c).is_some() {
+                format!("{}: {v}", coordinates(c))
+            } else {
+                v
+            }
+        })
+        .collect();
+    format!("{} {}", shown.join(", "), g.unit)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,6 +10,7 @@ pub mod baseline;
 pub mod emit;
 pub mod error;
 pub mod free;
+pub mod guess;
 pub mod html;
 pub mod listing;
 pub mod log_inputs;
@@ -104,6 +105,23 @@ pub struct Report {
     pub assumptions: Vec<String>,
     /// Strategy compiles + replays the search made.
     pub evaluations: usize,
+    /// What the search started from instead of the prior, read off the
+    /// logs (`guess`; empty when no guess fitted better).
+    pub first_guesses: Vec<FirstGuess>,
+}
+
+/// A first guess read off the fitting runs that the search started from.
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
+pub struct FirstGuess {
+    /// The param or table.
+    pub name: String,
+    /// Where the numbers come from.
+    pub source: String,
+    /// The values in their declared unit: a param's, or the free cells of a
+    /// table the guess set, in the table's order (`cells` names them).
+    pub values: Vec<f64>,
+    pub cells: Vec<String>,
+    pub unit: String,
 }
 
 /// The identified strategy and its report.
@@ -129,6 +147,11 @@ pub struct Input<'a> {
     /// Steps of each fitting run held out the same way (empty: none), e.g.
     /// the other parity of its cross-validation blocks (`emsc gap`).
     pub held_steps: &'a [Vec<bool>],
+    /// Start the search from first guesses read off the fitting runs
+    /// where they fit better than the prior (`guess`), instead of from the
+    /// prior alone: for a prior far from the car (a strategy adapted from
+    /// another vehicle). docs/identify.md says what it gives and costs.
+    pub first_guesses: bool,
 }
 
 /// The depth-4 tree's engine-on agreement on the same steps.
@@ -316,7 +339,7 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
         &fit_logs,
         masks.clone(),
     );
-    let found = search::search(&pb);
+    let found = search::search(&pb, input.first_guesses);
     let prior_x: Vec<f64> = free.iter().map(|f| f.prior).collect();
     // Each point replayed once; the fit, the held-out parts and the
     // pictures are tallies of the same replays.
@@ -484,6 +507,17 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
             runs,
             assumptions,
             evaluations: found.evaluations,
+            first_guesses: found
+                .first_guesses
+                .iter()
+                .map(|t| FirstGuess {
+                    name: t.name.clone(),
+                    source: t.source.clone(),
+                    values: t.values.iter().map(|&(i, v)| free[i].shown(v)).collect(),
+                    cells: t.values.iter().map(|&(i, _)| free[i].name.clone()).collect(),
+                    unit: t.values.first().map(|&(i, _)| free[i].unit.clone()).unwrap_or_default(),
+                })
+                .collect(),
         },
         pictures: pics,
     })

@@ -27,6 +27,7 @@
 //! is taken instead if the end is worse than it.
 
 use super::free::{calibration, table_span, Free, Target};
+use super::guess::{self, Group};
 use super::log_inputs::LogRun;
 use super::metrics::{near_shifts, near_transitions, smooth, Tally};
 use super::replay::{replay, Decisions};
@@ -45,6 +46,8 @@ const FINE_POINTS: usize = 9;
 const SCAN_ROUNDS: usize = 3;
 const LM_ITERS: usize = 6;
 const NM_ITERS: u64 = 400;
+/// Most first guesses taken one after the other (see [`first_guesses`]).
+const GUESS_STEPS: usize = 8;
 
 /// What a value was found to act on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, schemars::JsonSchema)]
@@ -239,6 +242,8 @@ pub struct Found {
     pub prior: Score,
     pub best: Score,
     pub evaluations: usize,
+    /// The first guesses the search started from.
+    pub first_guesses: Vec<Taken>,
 }
 
 /// Probe each value by ±10 % of its range and at its ends: what does it
@@ -719,13 +724,112 @@ fn plausible_ranges(pb: &Problem, x: &[f64], best: &Score, decision: &[usize]) -
         .collect()
 }
 
-/// Run the whole search from the priors.
-pub fn search(pb: &Problem) -> Found {
-    let mut x: Vec<f64> = pb.free.iter().map(|f| f.prior).collect();
+/// A first guess the search started from (`guess`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Taken {
+    /// The param or table.
+    pub name: String,
+    pub source: String,
+    /// (free value index, SI value).
+    pub values: Vec<(usize, f64)>,
+}
+
+/// Move `x` to the data's first guesses where they fit the runs, best
+/// first (after the masked ones, below): every candidate is tried from the current point and the one that
+/// lowers the cost most is taken, as long as one lowers it by more than
+/// [`PLATEAU_COST`] (a smaller gain is what the report calls "fits as
+/// well", and the data's numbers are not preferred to the prior on that).
+/// Before that, a group whose candidates leave the cost exactly as it is
+/// at the prior takes the first of them: a value the prior masks (a CD
+/// budget never reached because a SOC threshold switches first) takes the
+/// data's number, so that it acts once the value masking it has moved.
+fn first_guesses(pb: &Problem, x: &mut [f64], best: &mut Score, groups: &[Group]) -> Vec<Taken> {
+    let mut taken: Vec<Taken> = Vec::new();
+    let point = |x: &[f64], c: &guess::Candidate| {
+        let mut xn = x.to_vec();
+        for &(i, v) in &c.values {
+            let (lo, hi) = pb.span_of(&pb.free[i]);
+            xn[i] = v.clamp(lo, hi);
+        }
+        xn
+    };
+    let take = |x: &mut [f64], xn: Vec<f64>, g: &Group, c: &guess::Candidate, taken: &mut Vec<Taken>| {
+        taken.retain(|t| t.name != g.name);
+        taken.push(Taken {
+            name: g.name.clone(),
+            source: c.source.clone(),
+            values: c.values.iter().map(|&(i, _)| (i, xn[i])).collect(),
+        });
+        x.copy_from_slice(&xn);
+    };
+    for g in groups {
+        if !g.members.iter().all(|&i| x[i] == pb.free[i].prior) {
+            continue;
+        }
+        let tried: Vec<(Vec<f64>, f64)> = g
+            .candidates
+            .iter()
+            .map(|c| point(x, c))
+            .filter(|xn| xn != x)
+            .map(|xn| {
+                let cost = pb.score(&xn).cost();
+                (xn, cost)
+            })
+            .collect();
+        if tried.iter().all(|(_, cost)| *cost == best.cost()) {
+            if let (Some((xn, _)), Some(c)) = (tried.into_iter().next(), g.candidates.iter().find(|c| point(x, c) != x))
+            {
+                take(x, xn, g, c, &mut taken);
+            }
+        }
+    }
+    for _ in 0..GUESS_STEPS {
+        let mut top: Option<(Score, Vec<f64>, &Group, &guess::Candidate)> = None;
+        for g in groups {
+            for c in &g.candidates {
+                let xn = point(x, c);
+                if xn == x {
+                    continue;
+                }
+                let s = pb.score(&xn);
+                if s.cost() < best.cost() - PLATEAU_COST && top.as_ref().is_none_or(|t| s.cost() < t.0.cost()) {
+                    top = Some((s, xn, g, c));
+                }
+            }
+        }
+        let Some((s, xn, g, c)) = top else { break };
+        *best = s;
+        take(x, xn, g, c, &mut taken);
+    }
+    taken
+}
+
+/// Run the whole search from the priors, or with `from_data` from the
+/// data's first guesses where they fit better (`guess`).
+pub fn search(pb: &Problem, from_data: bool) -> Found {
+    let prior_x: Vec<f64> = pb.free.iter().map(|f| f.prior).collect();
+    let mut x = prior_x.clone();
+    let groups = if from_data {
+        guess::candidates(pb.program, pb.free, pb.runs, &pb.masks)
+    } else {
+        Vec::new()
+    };
+    let mut start = pb.score(&x);
+    let mut first_guesses = first_guesses(pb, &mut x, &mut start, &groups);
     let mut roles = probe(pb, &x);
+    // What these runs cannot identify keeps its prior, guessed or not.
+    for (i, f) in pb.free.iter().enumerate() {
+        if roles[i] == Role::Unidentified {
+            x[i] = f.prior;
+        }
+    }
+    for t in &mut first_guesses {
+        t.values.retain(|&(i, _)| roles[i] != Role::Unidentified);
+    }
+    first_guesses.retain(|t| !t.values.is_empty());
     pb.guard_shifts.set(roles.contains(&Role::SplitThreshold));
-    let prior = pb.score(&x);
-    let mut best = prior;
+    let prior = pb.score(&prior_x);
+    let mut best = if first_guesses.is_empty() { prior } else { pb.score(&x) };
     let mut std_error = vec![f64::INFINITY; x.len()];
     let mut run_spread = vec![f64::INFINITY; x.len()];
     let decision: Vec<usize> = (0..x.len())
@@ -739,7 +843,7 @@ pub fn search(pb: &Problem) -> Found {
     // Never worse than the prior on the fitting runs (resetting weak split
     // values can lose what the others gained around them).
     if best.cost() > prior.cost() {
-        x = pb.free.iter().map(|f| f.prior).collect();
+        x = prior_x;
         best = prior;
         settled = None;
         // The split values' errors were taken at a point no longer kept.
@@ -757,5 +861,6 @@ pub fn search(pb: &Problem) -> Found {
         prior,
         best,
         evaluations,
+        first_guesses,
     }
 }

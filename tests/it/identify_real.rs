@@ -53,6 +53,7 @@ fn held_out(windows: &[(f64, f64)]) -> identify::Report {
         holdout: &[],
         held_windows: windows,
         held_steps: &[],
+        first_guesses: false,
     })
     .unwrap_or_else(|e| panic!("{e:?}"));
     // The written strategy compiles for the vehicle.
@@ -95,6 +96,7 @@ fn nothing_free_is_refused_with_the_way_to_mark_one() {
         holdout: &[],
         held_windows: &[],
         held_steps: &[],
+        first_guesses: false,
     })
     .unwrap_err();
     assert!(matches!(err, IdentifyError::NothingFree { .. }), "{err:?}");
@@ -113,6 +115,7 @@ fn a_log_without_engine_speed_names_the_channel_and_its_use() {
         holdout: &[],
         held_windows: &[],
         held_steps: &[],
+        first_guesses: false,
     })
     .unwrap_err();
     match &err {
@@ -185,6 +188,7 @@ fn prius_c_halves_both_ways() {
                 holdout: &[],
                 held_windows: &windows,
                 held_steps: &[],
+                first_guesses: false,
             })
             .unwrap_or_else(|e| panic!("{e:?}"));
             let r = &found.report;
@@ -217,6 +221,7 @@ fn gap_decision_channel_on_co2mpas() {
         holdout: &[],
         held_windows: &[],
         held_steps: &[],
+        first_guesses: false,
     })
     .unwrap();
     let spec = st.vehicle.spec.clone();
@@ -338,6 +343,7 @@ fn held_out_steps_are_checked() {
             holdout: &[],
             held_windows: &[],
             held_steps: held,
+            first_guesses: false,
         })
     };
     assert!(matches!(
@@ -396,6 +402,7 @@ fn battery_balance_accounts_for_the_strategy_share_on_co2mpas() {
         holdout: &[],
         held_windows: &[],
         held_steps: &[],
+        first_guesses: false,
     })
     .unwrap();
     let spec = setup_with(&strategy()).vehicle.spec.clone();

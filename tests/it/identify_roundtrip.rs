@@ -19,6 +19,12 @@ fn value(r: &identify::Report, name: &str) -> f64 {
 /// The V3 case: the marked strategy identified on the truth's four fitting
 /// runs, judged on the two held out (returned too), each logged by `measure`.
 fn identify_v3(measure: fn(&str, &Spec, u64) -> Run) -> (identify::Identified, Vec<Run>) {
+    let (fit, hold) = v3_logs(measure);
+    (identify_on(&marked(), &fit, &hold, false), hold)
+}
+
+/// The truth's four fitting runs and two held-out runs, each logged by `measure`.
+fn v3_logs(measure: fn(&str, &Spec, u64) -> Run) -> (Vec<Run>, Vec<Run>) {
     let truth = truth();
     let fit: Vec<Run> = FIT
         .iter()
@@ -30,16 +36,86 @@ fn identify_v3(measure: fn(&str, &Spec, u64) -> Run) -> (identify::Identified, V
         .enumerate()
         .map(|(i, s)| measure(&truth, s, 101 + i as u64))
         .collect();
-    let st = setup(&marked(), DT_FIT, 50.0);
-    let found = identify::identify(&Input {
+    (fit, hold)
+}
+
+/// `marked` (a V3 strategy) identified on `fit`, judged on `hold`.
+fn identify_on(marked: &str, fit: &[Run], hold: &[Run], first_guesses: bool) -> identify::Identified {
+    let st = setup(marked, DT_FIT, 50.0);
+    identify::identify(&Input {
         setup: &st,
-        fit: &fit,
-        holdout: &hold,
+        fit,
+        holdout: hold,
         held_windows: &[],
         held_steps: &[],
+        first_guesses,
     })
-    .unwrap_or_else(|e| panic!("{e:?}"));
-    (found, hold)
+    .unwrap_or_else(|e| panic!("{e:?}"))
+}
+
+/// A prior far from the car, as a strategy adapted from another vehicle
+/// has it. From the prior alone the search is stuck: the prior's CS aim
+/// (15 %, the truth's 11 %) switches to charge sustaining before its CD
+/// budget (12 kWh, the truth's 8) is ever reached, so the budget moves no
+/// decision, is left unidentified, and the aim cannot come down without
+/// it. The first guesses read both off the runs (the SOC the car holds,
+/// the battery energy used at its starts) and the search refines them.
+#[test]
+fn v3_round_trip_from_a_far_prior() {
+    let truth = truth();
+    let (fit, hold) = v3_logs(measured);
+    let far = far_marked();
+    let plain = identify_on(&far, &fit, &hold, false);
+    let found = identify_on(&far, &fit, &hold, true);
+    let held = |f: &identify::Identified| f.report.holdout_identified.as_ref().unwrap().engine_on_agreement;
+    let r = &found.report;
+    for v in r
+        .values
+        .iter()
+        .filter(|v| v.role != Role::Unidentified || !v.name.contains('['))
+    {
+        eprintln!(
+            "far: {:<24} {:>8.3} -> {:>8.3} {:?} {:?}",
+            v.name, v.prior, v.fitted, v.role, v.plausible
+        );
+    }
+    for g in &r.first_guesses {
+        eprintln!(
+            "far: first guess {} = {} ({})",
+            g.name,
+            identify::listing::guess_values(g),
+            g.source
+        );
+    }
+    eprintln!(
+        "far: held out {:.4} from the prior alone, {:.4} with first guesses; evaluations {} / {}",
+        held(&plain),
+        held(&found),
+        plain.report.evaluations,
+        r.evaluations
+    );
+    assert!(held(&plain) < 0.96, "the far prior alone reaches {}", held(&plain));
+    assert!(
+        value(&plain.report, "e_cd_budget") == 12.0,
+        "the prior masks the CD budget"
+    );
+    assert!(held(&found) >= 0.98, "held-out agreement {}", held(&found));
+    let e_cd = value(r, "e_cd_budget");
+    assert!((e_cd / TRUE_E_CD_KWH - 1.0).abs() <= 0.05, "e_cd_budget {e_cd}");
+    let aim = value(r, "soc_cs_aim");
+    assert!((aim / TRUE_SOC_AIM_PCT - 1.0).abs() <= 0.05, "soc_cs_aim {aim}");
+    assert!(r.first_guesses.iter().any(|g| g.name == "soc_cs_aim"));
+    let page = identify::html::page(r, &found.pictures);
+    assert!(page.contains("First guesses the search started from"));
+    for s in &HOLDOUT {
+        let (a, b) = (co2_g(&found.text, s), co2_g(&truth, s));
+        eprintln!(
+            "far: {}: CO2 identified {:+.2} % of the truth's",
+            s.name,
+            100.0 * (a / b - 1.0)
+        );
+        assert!((a / b - 1.0).abs() <= 0.01, "{}: CO2 {a:.1} g against {b:.1} g", s.name);
+    }
 }
 
 #[test]
@@ -211,6 +287,7 @@ fn round_trip(stem: &str, marked: &str, truth: &str, fit: &[Spec], hold: &[Spec]
         holdout: &hold,
         held_windows: &[],
         held_steps: &[],
+        first_guesses: false,
     })
     .unwrap_or_else(|e| panic!("{e:?}"));
     let r = &found.report;

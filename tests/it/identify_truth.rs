@@ -110,6 +110,20 @@ pub fn marked() -> String {
     )
 }
 
+/// [`marked`] with priors far from the truth's (and from V3's): the hybrid
+/// threshold speeds × 1.3, the LPS torques halved, `k_hys` 0.95, the CD
+/// budget 12 kWh, the CS aim 15 %.
+pub fn far_marked() -> String {
+    let t = scale_table(&scale_table(&marked(), "v_hyb_cs", 1.3), "trq_lps", 0.5);
+    let t = sub(&t, "= 0.85 fit in [0.6, 0.98]", "= 0.95 fit in [0.6, 0.98]");
+    let t = sub(
+        &t,
+        "= 9.3 kWh fit in [4 kWh, 13 kWh]",
+        "= 12 kWh fit in [4 kWh, 13 kWh]",
+    );
+    sub(&t, "= 13 % fit in [8 %, 16 %]", "= 15 % fit in [8 %, 16 %]")
+}
+
 pub const V_HYB_PRIOR: [f64; 5] = [75.0, 62.0, 48.0, 32.0, 22.0];
 pub const V_HYB_SCALE: f64 = 0.85;
 pub const LPS_SCALE: f64 = 1.3;
