@@ -2,6 +2,7 @@
 //! double WLTC, the others NEDC and two Artemis cycles) replayed at 0.5 s,
 //! the whole search from the shipped calibration to the identified one, on
 //! one thread (the search is sequential). The target: < 30 s.
+//! Beside it, the far prior of the round trip with `--first-guesses`.
 use criterion::{criterion_group, criterion_main, Criterion};
 
 #[path = "../tests/it/identify_truth.rs"]
@@ -15,22 +16,27 @@ fn bench(c: &mut Criterion) {
         .enumerate()
         .map(|(i, s)| measured(&truth, s, 11 + i as u64))
         .collect();
-    let st = setup(&marked(), DT_FIT, 50.0);
     let mut g = c.benchmark_group("identify");
     g.sample_size(10);
-    g.bench_function("v3_four_runs", |b| {
-        b.iter(|| {
-            emsc::identify::identify(&emsc::identify::Input {
-                setup: &st,
-                fit: &fit,
-                holdout: &[],
-                held_windows: &[],
-                held_steps: &[],
-                first_guesses: false,
+    for (name, strategy, first_guesses) in [
+        ("v3_four_runs", marked(), false),
+        ("v3_four_runs_far_prior_first_guesses", far_marked(), true),
+    ] {
+        let st = setup(&strategy, DT_FIT, 50.0);
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                emsc::identify::identify(&emsc::identify::Input {
+                    setup: &st,
+                    fit: &fit,
+                    holdout: &[],
+                    held_windows: &[],
+                    held_steps: &[],
+                    first_guesses,
+                })
+                .unwrap()
             })
-            .unwrap()
-        })
-    });
+        });
+    }
     g.finish();
 }
 

@@ -180,3 +180,24 @@ def test_identify_equals_the_cli(emsc_bin, tmp_path):
     held_prior = got["report"]["held_windows_prior"]["engine_on_agreement"]
     held_ident = got["report"]["held_windows_identified"]["engine_on_agreement"]
     assert held_ident >= held_prior - 1e-9
+    assert got["report"]["first_guesses"] == []
+
+
+def test_identify_from_first_guesses_equals_the_cli(emsc_bin):
+    a = dict(strategy="strategies/co2mpas_hev.ems", vehicle="vehicles/co2mpas_hev.ron",
+             columns="measured/co2mpas_hev.ron", runs="measured/co2mpas_hev/hev_p0p2_gasoline_WLTP-H.csv.gz")
+    got = emsc.identify(a["strategy"], a["vehicle"], a["columns"], a["runs"], dt=0.5,
+                        held_out_windows=["589:1022", "1477:"], first_guesses=True)
+    cli = cli_json(emsc_bin, "identify", "--strategy", a["strategy"], "--vehicle", a["vehicle"],
+                   "--columns", a["columns"], "--runs", a["runs"], "--held-out-windows", "589:1022", "1477:",
+                   "--dt", "0.5", "--first-guesses")
+    assert got["report"] == cli
+    # The search started from numbers read off the fitting phases, each
+    # named with where it comes from and set within the value's range.
+    guesses = got["report"]["first_guesses"]
+    assert guesses and all(g["source"] and len(g["values"]) == len(g["cells"]) for g in guesses)
+    values = {v["name"]: v for v in got["report"]["values"]}
+    for g in guesses:
+        for cell, x in zip(g["cells"], g["values"]):
+            v = values[cell]
+            assert v["lo"] - 1e-9 <= x <= v["hi"] + 1e-9

@@ -82,7 +82,10 @@ pub fn guess_values(g: &super::FirstGuess) -> String {
             }
         })
         .collect();
-    format!("{} {}", shown.join(", "), g.unit)
+    match g.unit.as_str() {
+        "1" | "" => shown.join(", "),
+        u => format!("{} {u}", shown.join(", ")),
+    }
 }
 
 #[cfg(test)]
