@@ -24,10 +24,13 @@
 //! `clamp`s of an input to the input. Only counted steps are read: a
 //! held-out step never shapes a guess.
 
+use super::emit::short;
 use super::free::{Free, Target};
 use super::log_inputs::LogRun;
+use super::metrics::{counted, quantile};
 use crate::hcu::INPUTS;
 use crate::sema::hir::{HExpr, HKind, Program};
+use crate::sema::ops;
 use crate::syntax::ast::BinOp;
 
 /// Events a percentile or a median needs before it counts.
@@ -94,26 +97,23 @@ impl<'a> Events<'a> {
     fn of(runs: &'a [LogRun], masks: &[Option<Vec<bool>>]) -> Events<'a> {
         let (mut starts, mut stops, mut sustaining) = (Vec::new(), Vec::new(), Vec::new());
         for (r, log) in runs.iter().enumerate() {
-            let counted = |k: usize| {
-                masks
-                    .get(r)
-                    .and_then(|m| m.as_ref())
-                    .is_none_or(|m| m.get(k).copied().unwrap_or(false))
-            };
+            let mask = masks.get(r).and_then(|m| m.as_deref());
             let on = &log.engine_on;
             let mut started = false;
             for k in 0..on.len() {
-                let start = k > 0 && on[k] && !on[k - 1];
-                started |= on[k];
-                if !counted(k) {
+                if !counted(mask, k) {
                     continue;
                 }
-                if start {
+                // A start or stop needs the step before it counted too: a
+                // held-out step must not mark the first counted one.
+                let before = k > 0 && counted(mask, k - 1);
+                if before && on[k] && !on[k - 1] {
                     starts.push((r, k));
                 }
-                if k > 0 && !on[k] && on[k - 1] {
+                if before && !on[k] && on[k - 1] {
                     stops.push((r, k));
                 }
+                started |= on[k];
                 if started {
                     sustaining.push((r, k));
                 }
@@ -132,15 +132,15 @@ impl<'a> Events<'a> {
     }
 }
 
-/// The `q`-quantile (0..1) of `v` (nearest rank), `None` when too few.
-fn quantile(v: &mut Vec<f64>, q: f64) -> Option<f64> {
+/// The `q`-quantile of the finite values of `v` (nearest rank), `None`
+/// with fewer than [`MIN_EVENTS`].
+fn quantile_of(v: &mut Vec<f64>, q: f64) -> Option<f64> {
     v.retain(|x| x.is_finite());
     if v.len() < MIN_EVENTS {
         return None;
     }
     v.sort_by(f64::total_cmp);
-    let i = ((v.len() - 1) as f64 * q).round() as usize;
-    Some(v[i.min(v.len() - 1)])
+    quantile(v, q)
 }
 
 /// The input a side of a comparison reads: an input, possibly clamped
@@ -161,11 +161,12 @@ fn as_input(p: &Program, e: &HExpr, depth: usize) -> Option<usize> {
     }
 }
 
-/// The free param of value index, if `id` is free.
+/// The free-value index of param `id`, if it is free.
 fn free_param(free: &[Free], id: usize) -> Option<usize> {
     free.iter().position(|f| f.target == Target::Param(id))
 }
 
+/// Whether table `table` is marked `fit` (its cells are free values).
 fn table_is_free(free: &[Free], table: usize) -> bool {
     free.iter()
         .any(|f| matches!(f.target, Target::Cell { table: t, .. } if t == table))
@@ -279,34 +280,14 @@ fn uses(p: &Program, free: &[Free]) -> Vec<Use> {
     out
 }
 
-/// Multilinear interpolation of table `t`'s prior at `at` (SI), clamped.
+/// Table `t`'s prior at `at` (SI), as the strategy's lookup computes it.
 fn table_at(p: &Program, t: usize, at: &[f64]) -> f64 {
     let tab = &p.tables[t];
-    let mut lo = 0usize;
-    let mut weights: Vec<(usize, f64)> = vec![(0, 1.0)];
-    for (d, (ax, &x)) in tab.axes.iter().zip(at).enumerate() {
-        let pts = &ax.points;
-        let stride: usize = tab.axes[d + 1..].iter().map(|a| a.points.len()).product();
-        let n = pts.len();
-        let (i, w) = if n < 2 || x <= pts[0] {
-            (0, 0.0)
-        } else if x >= pts[n - 1] {
-            (n - 2, 1.0)
-        } else {
-            let i = pts.partition_point(|&v| v <= x) - 1;
-            (i, (x - pts[i]) / (pts[i + 1] - pts[i]))
-        };
-        lo += i * stride;
-        let next = if n < 2 { 0 } else { stride };
-        weights = weights
-            .into_iter()
-            .flat_map(|(o, c)| [(o, c * (1.0 - w)), (o + next, c * w)])
-            .collect();
+    match (tab.axes.as_slice(), at) {
+        ([x], &[a]) => ops::lookup1(&x.points, &tab.data, a, tab.extrapolate),
+        ([x, y], &[a, b]) => ops::lookup2(&x.points, &y.points, &tab.data, a, b, tab.extrapolate),
+        _ => f64::NAN,
     }
-    weights
-        .iter()
-        .map(|&(o, c)| c * tab.data.get(lo + o).copied().unwrap_or(f64::NAN))
-        .sum()
 }
 
 /// The cell of table `t` nearest to `at` on every axis (row-major index).
@@ -328,6 +309,9 @@ fn free_cell(free: &[Free], t: usize, cell: usize) -> Option<usize> {
     free.iter().position(|f| f.target == Target::Cell { table: t, cell })
 }
 
+/// The low end, the middle and the high end of where an input sits at the
+/// car's transitions: a floor, an aim and a ceiling are each near one of
+/// them, and the replay tells which.
 const QUANTILES: [(f64, &str); 3] = [(0.05, "5th percentile"), (0.5, "median"), (0.95, "95th percentile")];
 
 fn param_candidates(ev: &Events, signal: usize, name: &str, free: &[Free], f: usize, offset: f64) -> Vec<Candidate> {
@@ -340,13 +324,18 @@ fn param_candidates(ev: &Events, signal: usize, name: &str, free: &[Free], f: us
     for (what, at) in sets {
         for (q, qname) in QUANTILES {
             let mut v: Vec<f64> = at.iter().map(|&e| ev.input(signal, e)).collect();
-            let Some(x) = quantile(&mut v, q) else { continue };
+            let Some(x) = quantile_of(&mut v, q) else { continue };
             let off = if offset == 0.0 {
                 String::new()
             } else {
                 let v = free[f].shown(-offset);
                 let u = &free[f].unit;
-                format!(" {v:+} {u} (the strategy compares {name} with it {:+} {u})", -v)
+                let signed = |x: f64| format!("{}{}", if x < 0.0 { "−" } else { "+" }, short(x.abs()));
+                format!(
+                    " {} {u} (the strategy compares {name} with it {} {u})",
+                    signed(v),
+                    signed(-v)
+                )
             };
             out.push(Candidate {
                 source: format!("{qname} of {name} at {what}{off}"),
@@ -377,6 +366,9 @@ fn table_candidates(
         for &e in events.iter() {
             let a = at(e);
             let x = ev.input(signal, e);
+            if !a.iter().chain([&x]).all(|v| v.is_finite()) {
+                continue;
+            }
             per_cell[nearest_cell(p, table, &a)].push(x);
             let prior = table_at(p, table, &a);
             if prior.abs() > 1e-9 {
@@ -386,7 +378,7 @@ fn table_candidates(
         let cells: Vec<(usize, f64)> = per_cell
             .iter_mut()
             .enumerate()
-            .filter_map(|(c, v)| Some((free_cell(free, table, c)?, quantile(v, 0.5)?)))
+            .filter_map(|(c, v)| Some((free_cell(free, table, c)?, quantile_of(v, 0.5)?)))
             .collect();
         if !cells.is_empty() {
             out.push(Candidate {
@@ -394,7 +386,7 @@ fn table_candidates(
                 values: cells,
             });
         }
-        if let Some(s) = quantile(&mut ratios, 0.5) {
+        if let Some(s) = quantile_of(&mut ratios, 0.5) {
             let values = (0..tab.data.len())
                 .filter_map(|c| Some((free_cell(free, table, c)?, tab.data[c] * s)))
                 .collect();
@@ -429,7 +421,7 @@ fn factor_candidates(
             (thr.abs() > 1e-9).then(|| ev.input(signal, e) / thr)
         })
         .collect();
-    let Some(k) = quantile(&mut ratios, 0.5) else {
+    let Some(k) = quantile_of(&mut ratios, 0.5) else {
         return Vec::new();
     };
     vec![Candidate {

@@ -191,12 +191,19 @@ fn transitions(on: &[bool], rising: bool) -> Vec<usize> {
         .collect()
 }
 
-fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+/// The `q`-quantile (0..1) of `sorted` by nearest rank.
+pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
     if sorted.is_empty() {
         return None;
     }
     let i = ((sorted.len() - 1) as f64 * q).round() as usize;
     Some(sorted[i.min(sorted.len() - 1)])
+}
+
+/// Whether step `k` counts under `mask` (`None`: every step; a step beyond
+/// the mask does not).
+pub fn counted(mask: Option<&[bool]>, k: usize) -> bool {
+    mask.is_none_or(|m| m.get(k).copied().unwrap_or(false))
 }
 
 /// Accumulates the comparison over runs.

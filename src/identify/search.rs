@@ -29,7 +29,7 @@
 use super::free::{calibration, table_span, Free, Target};
 use super::guess::{self, Group};
 use super::log_inputs::LogRun;
-use super::metrics::{near_shifts, near_transitions, smooth, Tally};
+use super::metrics::{counted, near_shifts, near_transitions, smooth, Tally};
 use super::replay::{replay, Decisions};
 use crate::compile::{compile, CompileInput};
 use crate::diag::SourceFile;
@@ -172,7 +172,7 @@ impl<'a> Problem<'a> {
         // Only the counted steps: a held-out step must not decide a role.
         for (b, m) in bufs.iter().zip(&self.masks) {
             for k in 0..b.engine_on.len() {
-                if m.as_ref().is_none_or(|m| m.get(k).copied().unwrap_or(false)) {
+                if counted(m.as_deref(), k) {
                     on.push(b.engine_on[k]);
                     p.push(b.machine_power_w[k]);
                 }
@@ -367,7 +367,7 @@ fn lm(pb: &Problem, x: &mut [f64], best: &mut Score, which: &[usize]) -> (Vec<f6
                     let shifting = near_shifts(l);
                     (0..l.n())
                         .map(move |k| {
-                            let counted = m.as_ref().is_none_or(|m| m.get(k).copied().unwrap_or(false));
+                            let counted = counted(m.as_deref(), k);
                             counted && l.engine_on[k] == b.engine_on[k] && !near[k] && !shifting[k]
                         })
                         .collect::<Vec<_>>()
@@ -753,8 +753,13 @@ fn first_guesses(pb: &Problem, x: &mut [f64], best: &mut Score, groups: &[Group]
         }
         xn
     };
+    // A later guess for a group replaces what it sets and keeps the
+    // earlier one's other cells (both stay in `x`).
     let take = |x: &mut [f64], xn: Vec<f64>, g: &Group, c: &guess::Candidate, taken: &mut Vec<Taken>| {
-        taken.retain(|t| t.name != g.name);
+        for t in taken.iter_mut() {
+            t.values.retain(|&(i, _)| c.values.iter().all(|&(j, _)| j != i));
+        }
+        taken.retain(|t| !t.values.is_empty());
         taken.push(Taken {
             name: g.name.clone(),
             source: c.source.clone(),
@@ -814,8 +819,12 @@ pub fn search(pb: &Problem, from_data: bool) -> Found {
     } else {
         Vec::new()
     };
-    let mut start = pb.score(&x);
-    let mut first_guesses = first_guesses(pb, &mut x, &mut start, &groups);
+    let mut first_guesses = if groups.is_empty() {
+        Vec::new()
+    } else {
+        let mut start = pb.score(&x);
+        first_guesses(pb, &mut x, &mut start, &groups)
+    };
     let mut roles = probe(pb, &x);
     // What these runs cannot identify keeps its prior, guessed or not.
     for (i, f) in pb.free.iter().enumerate() {
@@ -829,7 +838,8 @@ pub fn search(pb: &Problem, from_data: bool) -> Found {
     first_guesses.retain(|t| !t.values.is_empty());
     pb.guard_shifts.set(roles.contains(&Role::SplitThreshold));
     let prior = pb.score(&prior_x);
-    let mut best = if first_guesses.is_empty() { prior } else { pb.score(&x) };
+    // The guesses were judged without the shift guard the probe may set.
+    let mut best = if x == prior_x { prior } else { pb.score(&x) };
     let mut std_error = vec![f64::INFINITY; x.len()];
     let mut run_spread = vec![f64::INFINITY; x.len()];
     let decision: Vec<usize> = (0..x.len())
@@ -849,6 +859,7 @@ pub fn search(pb: &Problem, from_data: bool) -> Found {
         // The split values' errors were taken at a point no longer kept.
         std_error.fill(f64::INFINITY);
         run_spread.fill(f64::INFINITY);
+        first_guesses.clear();
     }
     let plausible = settled.unwrap_or_else(|| plausible_ranges(pb, &x, &best, &decision));
     let evaluations = *pb.evaluations.borrow();
