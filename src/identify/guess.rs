@@ -13,9 +13,9 @@
 //!   percentiles at the logged starts, at the logged stops and over the
 //!   charge-sustaining part;
 //! - a free table looked up at inputs (`v_veh > v_hyb_cs(trq_whl_req)`): a
-//!   *threshold map*; its candidates are, per cell, the median of the input
-//!   at the starts (or stops) nearest that cell, and the prior's shape
-//!   scaled to the starts (or stops);
+//!   *threshold map*; its candidates are, per cell, the median and the 95th
+//!   percentile of the input at the starts (or stops) nearest that cell, and
+//!   the prior's shape scaled to the starts (or stops) by the same two;
 //! - a free factor times such a threshold (`v_veh < k_hys * v_thr`): a
 //!   *hysteresis factor*; its candidate is the stops' input over the
 //!   threshold's prior value there.
@@ -375,25 +375,30 @@ fn table_candidates(
                 ratios.push(x / prior);
             }
         }
-        let cells: Vec<(usize, f64)> = per_cell
-            .iter_mut()
-            .enumerate()
-            .filter_map(|(c, v)| Some((free_cell(free, table, c)?, quantile_of(v, 0.5)?)))
-            .collect();
-        if !cells.is_empty() {
-            out.push(Candidate {
-                source: format!("median {input} at the logged {what} nearest each cell"),
-                values: cells,
-            });
-        }
-        if let Some(s) = quantile_of(&mut ratios, 0.5) {
-            let values = (0..tab.data.len())
-                .filter_map(|c| Some((free_cell(free, table, c)?, tab.data[c] * s)))
+        // The median, and the 95th percentile: a threshold that another
+        // condition (power, SOC) often pre-empts sits at the top of the
+        // speeds where the car started, not in their middle.
+        for (q, qname) in [(0.5, "median"), (0.95, "95th percentile of")] {
+            let cells: Vec<(usize, f64)> = per_cell
+                .iter_mut()
+                .enumerate()
+                .filter_map(|(c, v)| Some((free_cell(free, table, c)?, quantile_of(v, q)?)))
                 .collect();
-            out.push(Candidate {
-                source: format!("the prior × {s:.3}, the median {input} over it at the logged {what}"),
-                values,
-            });
+            if !cells.is_empty() {
+                out.push(Candidate {
+                    source: format!("{qname} {input} at the logged {what} nearest each cell"),
+                    values: cells,
+                });
+            }
+            if let Some(s) = quantile_of(&mut ratios, q) {
+                let values = (0..tab.data.len())
+                    .filter_map(|c| Some((free_cell(free, table, c)?, tab.data[c] * s)))
+                    .collect();
+                out.push(Candidate {
+                    source: format!("the prior × {s:.3}, the {qname} {input} over it at the logged {what}"),
+                    values,
+                });
+            }
         }
     }
     out

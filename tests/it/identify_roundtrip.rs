@@ -59,7 +59,9 @@ fn identify_on(marked: &str, fit: &[Run], hold: &[Run], first_guesses: bool) -> 
 /// budget (12 kWh, the truth's 8) is ever reached, so the budget moves no
 /// decision, is left unidentified, and the aim cannot come down without
 /// it. The first guesses read both off the runs (the SOC the car holds,
-/// the battery energy used at its starts) and the search refines them.
+/// the battery energy used at its starts) and the search refines them
+/// (held out ≥ 98 % and both CO2 figures within 1 % with all four seeds
+/// of docs/identify.md).
 #[test]
 fn v3_round_trip_from_a_far_prior() {
     let truth = truth();
