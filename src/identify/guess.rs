@@ -100,7 +100,7 @@ impl<'a> Events<'a> {
             let mask = masks.get(r).and_then(|m| m.as_deref());
             let on = &log.engine_on;
             let mut started = false;
-            for k in 0..on.len() {
+            for k in 0..on.len().min(log.inputs.len()) {
                 if !counted(mask, k) {
                     continue;
                 }
