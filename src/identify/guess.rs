@@ -130,6 +130,11 @@ impl<'a> Events<'a> {
     fn input(&self, signal: usize, (r, k): (usize, usize)) -> f64 {
         (INPUTS[signal].read)(&self.runs[r].inputs[k])
     }
+
+    /// The values of program inputs `args` (a lookup's arguments) at `e`.
+    fn args_at(&self, p: &Program, args: &[usize], e: (usize, usize)) -> Vec<f64> {
+        args.iter().map(|&a| self.input(p.inputs[a].signal, e)).collect()
+    }
 }
 
 /// The `q`-quantile of the finite values of `v` (nearest rank), `None`
@@ -166,10 +171,12 @@ fn free_param(free: &[Free], id: usize) -> Option<usize> {
     free.iter().position(|f| f.target == Target::Param(id))
 }
 
-/// Whether table `table` is marked `fit` (its cells are free values).
-fn table_is_free(free: &[Free], table: usize) -> bool {
-    free.iter()
-        .any(|f| matches!(f.target, Target::Cell { table: t, .. } if t == table))
+/// The free-value indices of table `table`'s cells (none unless it is
+/// marked `fit`).
+fn table_cells(free: &[Free], table: usize) -> Vec<usize> {
+    (0..free.len())
+        .filter(|&i| matches!(free[i].target, Target::Cell { table: t, .. } if t == table))
+        .collect()
 }
 
 /// The thresholds `e` may be (both branches of an `if`), free or known.
@@ -227,7 +234,7 @@ fn thresholds(p: &Program, free: &[Free], e: &HExpr, depth: usize, out: &mut Vec
         HKind::Lookup(t, args) => {
             let ins: Option<Vec<usize>> = args.iter().map(|a| as_input(p, a, depth + 1)).collect();
             if let Some(args) = ins {
-                if table_is_free(free, t.ix()) {
+                if !table_cells(free, t.ix()).is_empty() {
                     out.push(Ok(Threshold::Table { table: t.ix(), args }));
                 } else {
                     out.push(Err(Known::Table { table: t.ix(), args }));
@@ -322,8 +329,8 @@ fn param_candidates(ev: &Events, signal: usize, name: &str, free: &[Free], f: us
         ("the charge-sustaining part", &ev.sustaining),
     ];
     for (what, at) in sets {
+        let mut v: Vec<f64> = at.iter().map(|&e| ev.input(signal, e)).collect();
         for (q, qname) in QUANTILES {
-            let mut v: Vec<f64> = at.iter().map(|&e| ev.input(signal, e)).collect();
             let Some(x) = quantile_of(&mut v, q) else { continue };
             let off = if offset == 0.0 {
                 String::new()
@@ -355,16 +362,15 @@ fn table_candidates(
     table: usize,
     args: &[usize],
 ) -> Vec<Candidate> {
-    let arg_signals: Vec<usize> = args.iter().map(|&a| p.inputs[a].signal).collect();
-    let at = |e: (usize, usize)| -> Vec<f64> { arg_signals.iter().map(|&s| ev.input(s, e)).collect() };
     let tab = &p.tables[table];
     let mut out = Vec::new();
     for (what, events) in [("starts", &ev.starts), ("stops", &ev.stops)] {
-        // Per cell: the median of the input at the events nearest it.
+        // Per cell, the input at the events nearest it; and over all
+        // events, the input over the prior threshold there.
         let mut per_cell: Vec<Vec<f64>> = vec![Vec::new(); tab.data.len()];
         let mut ratios = Vec::new();
         for &e in events.iter() {
-            let a = at(e);
+            let a = ev.args_at(p, args, e);
             let x = ev.input(signal, e);
             if !a.iter().chain([&x]).all(|v| v.is_finite()) {
                 continue;
@@ -418,10 +424,7 @@ fn factor_candidates(
         .filter_map(|&e| {
             let thr = match inner {
                 Known::Param(v) => *v,
-                Known::Table { table, args } => {
-                    let a: Vec<f64> = args.iter().map(|&i| ev.input(p.inputs[i].signal, e)).collect();
-                    table_at(p, *table, &a)
-                }
+                Known::Table { table, args } => table_at(p, *table, &ev.args_at(p, args, e)),
             };
             (thr.abs() > 1e-9).then(|| ev.input(signal, e) / thr)
         })
@@ -452,16 +455,11 @@ pub fn candidates(p: &Program, free: &[Free], runs: &[LogRun], masks: &[Option<V
                     param_candidates(&ev, signal, input, free, *f, *offset),
                 )
             }
-            Threshold::Table { table, args } => {
-                let members = (0..free.len())
-                    .filter(|&i| matches!(free[i].target, Target::Cell { table: t, .. } if t == *table))
-                    .collect();
-                (
-                    p.tables[*table].name.clone(),
-                    members,
-                    table_candidates(p, free, &ev, signal, input, *table, args),
-                )
-            }
+            Threshold::Table { table, args } => (
+                p.tables[*table].name.clone(),
+                table_cells(free, *table),
+                table_candidates(p, free, &ev, signal, input, *table, args),
+            ),
             Threshold::Scaled { free: f, inner } => {
                 let Target::Param(id) = free[*f].target else { continue };
                 (

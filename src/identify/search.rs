@@ -734,15 +734,16 @@ pub struct Taken {
     pub values: Vec<(usize, f64)>,
 }
 
-/// Move `x` to the data's first guesses where they fit the runs, best
-/// first (after the masked ones, below): every candidate is tried from the current point and the one that
-/// lowers the cost most is taken, as long as one lowers it by more than
-/// [`PLATEAU_COST`] (a smaller gain is what the report calls "fits as
-/// well", and the data's numbers are not preferred to the prior on that).
-/// Before that, a group whose candidates leave the cost exactly as it is
-/// at the prior takes the first of them: a value the prior masks (a CD
-/// budget never reached because a SOC threshold switches first) takes the
-/// data's number, so that it acts once the value masking it has moved.
+/// Move `x` to the data's first guesses where they fit the runs.
+/// 1. A group whose candidates all leave the cost exactly as it is at the
+///    prior takes the first of them: a value the prior masks (a CD budget
+///    never reached because a SOC threshold switches first) takes the
+///    data's number, so that it acts once the value masking it has moved.
+/// 2. Best first: every candidate is tried from the current point and the
+///    one that lowers the cost most is taken, as long as one lowers it by
+///    more than [`PLATEAU_COST`] (a smaller gain is what the report calls
+///    "fits as well", and the data's numbers are not preferred to the
+///    prior on that).
 fn first_guesses(pb: &Problem, x: &mut [f64], best: &mut Score, groups: &[Group]) -> Vec<Taken> {
     let mut taken: Vec<Taken> = Vec::new();
     let point = |x: &[f64], c: &guess::Candidate| {
@@ -771,19 +772,14 @@ fn first_guesses(pb: &Problem, x: &mut [f64], best: &mut Score, groups: &[Group]
         if !g.members.iter().all(|&i| x[i] == pb.free[i].prior) {
             continue;
         }
-        let tried: Vec<(Vec<f64>, f64)> = g
+        let moves: Vec<(&guess::Candidate, Vec<f64>)> = g
             .candidates
             .iter()
-            .map(|c| point(x, c))
-            .filter(|xn| xn != x)
-            .map(|xn| {
-                let cost = pb.score(&xn).cost();
-                (xn, cost)
-            })
+            .map(|c| (c, point(x, c)))
+            .filter(|(_, xn)| xn != x)
             .collect();
-        if tried.iter().all(|(_, cost)| *cost == best.cost()) {
-            if let (Some((xn, _)), Some(c)) = (tried.into_iter().next(), g.candidates.iter().find(|c| point(x, c) != x))
-            {
+        if moves.iter().all(|(_, xn)| pb.score(xn).cost() == best.cost()) {
+            if let Some((c, xn)) = moves.into_iter().next() {
                 take(x, xn, g, c, &mut taken);
             }
         }
