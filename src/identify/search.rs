@@ -48,6 +48,11 @@ const LM_ITERS: usize = 6;
 const NM_ITERS: u64 = 400;
 /// Most first guesses taken one after the other (see [`first_guesses`]).
 const GUESS_STEPS: usize = 8;
+/// Least gain a first guess must bring, in seconds of decisions on the
+/// fitting runs: the ±1 s around a start or stop within which its timing is
+/// judged. Less is a sample or two that happen to sit at the guessed
+/// number, not evidence for leaving the prior (see [`first_guesses`]).
+const GUESS_MIN_GAIN_S: f64 = 2.0;
 
 /// What a value was found to act on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, schemars::JsonSchema)]
@@ -743,8 +748,18 @@ pub struct Taken {
 ///    one that lowers the cost most is taken, as long as one lowers it by
 ///    more than [`PLATEAU_COST`] (a smaller gain is what the report calls
 ///    "fits as well", and the data's numbers are not preferred to the
-///    prior on that).
+///    prior on that) and by more than [`GUESS_MIN_GAIN_S`] of the counted
+///    time: on a short log 0.1 % is less than one sample, and a guess that
+///    places a threshold on the one start it explains fits that start, not
+///    the car.
 fn first_guesses(pb: &Problem, x: &mut [f64], best: &mut Score, groups: &[Group]) -> Vec<Taken> {
+    let counted_s: f64 = pb
+        .runs
+        .iter()
+        .zip(&pb.masks)
+        .map(|(l, m)| (0..l.n()).filter(|&k| counted(m.as_deref(), k)).count() as f64 * l.dt_s)
+        .sum();
+    let min_gain = PLATEAU_COST.max(GUESS_MIN_GAIN_S / counted_s.max(f64::MIN_POSITIVE));
     let mut taken: Vec<Taken> = Vec::new();
     let point = |x: &[f64], c: &guess::Candidate| {
         let mut xn = x.to_vec();
@@ -793,7 +808,7 @@ fn first_guesses(pb: &Problem, x: &mut [f64], best: &mut Score, groups: &[Group]
                     continue;
                 }
                 let s = pb.score(&xn);
-                if s.cost() < best.cost() - PLATEAU_COST && top.as_ref().is_none_or(|t| s.cost() < t.0.cost()) {
+                if s.cost() < best.cost() - min_gain && top.as_ref().is_none_or(|t| s.cost() < t.0.cost()) {
                     top = Some((s, xn, g, c));
                 }
             }

@@ -182,26 +182,46 @@ fn prius_c_halves_both_ways() {
         };
         let st = load(vehicle, SourceFile::new(s.as_str(), read(&s)), &opts).unwrap_or_else(|e| panic!("{e:?}"));
         for windows in [[(179.0, f64::INFINITY)], [(0.0, 179.0)]] {
-            let found = identify::identify(&Input {
-                setup: &st,
-                fit: &runs,
-                holdout: &[],
-                held_windows: &windows,
-                held_steps: &[],
-                first_guesses: false,
-            })
-            .unwrap_or_else(|e| panic!("{e:?}"));
-            let r = &found.report;
-            let (p, i) = (
-                r.held_windows_prior.as_ref().unwrap().engine_on_agreement,
-                r.held_windows_identified.as_ref().unwrap().engine_on_agreement,
-            );
+            let found = |first_guesses| {
+                identify::identify(&Input {
+                    setup: &st,
+                    fit: &runs,
+                    holdout: &[],
+                    held_windows: &windows,
+                    held_steps: &[],
+                    first_guesses,
+                })
+                .unwrap_or_else(|e| panic!("{e:?}"))
+                .report
+            };
+            let r = found(false);
+            let held = |r: &identify::Report| r.held_windows_identified.as_ref().unwrap().engine_on_agreement;
+            let (p, i) = (r.held_windows_prior.as_ref().unwrap().engine_on_agreement, held(&r));
             let tree = r.baseline.held_windows.unwrap();
             eprintln!("{stem}, held out {windows:?}: prior {p:.3}, identified {i:.3}, tree {tree:.3}");
             assert!(
                 i > p && i > tree,
                 "{stem}, held out {windows:?}: prior {p}, identified {i}, tree {tree}"
             );
+            if stem == "prius_c" {
+                // Fitted on the warm half, the coolant threshold at the 5th
+                // percentile of the coolant at the starts (79 °C) explains
+                // one restart, less than 2 s of decisions: not taken, as it
+                // would run the engine through the cold half (77.6 % held
+                // out when it was).
+                let g = found(true);
+                let guessed: Vec<&str> = g.first_guesses.iter().map(|f| f.name.as_str()).collect();
+                eprintln!(
+                    "{stem}, held out {windows:?}, first guesses {guessed:?}: {:.3}",
+                    held(&g)
+                );
+                assert!(!guessed.contains(&"t_warm"), "{guessed:?}");
+                assert!(
+                    held(&g) > tree && held(&g) >= i - 0.01,
+                    "with first guesses {}",
+                    held(&g)
+                );
+            }
         }
     }
 }
