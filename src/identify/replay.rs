@@ -2,11 +2,14 @@
 //! of the plant's. It reads what the car read (speed, request, SOC, gear,
 //! coolant, …) and its engine-running input follows its own engine request
 //! (running once requested for the engine's crank time), as in closed loop;
-//! nothing it decides feeds back into the logged signals.
+//! nothing it decides feeds back into the logged signals. A gear change in
+//! the log interrupts the torque into the gearbox for the gearbox's shift
+//! time, as the plant's shift does: the car's logged power holds that gap.
 
 use super::log_inputs::LogRun;
 use crate::hcu::{Controller, HcuOutputs, Mode};
 use crate::physics::motor::Motor;
+use crate::physics::transmission::GearboxState;
 use crate::sim::Plant;
 use crate::vm::Vm;
 
@@ -94,12 +97,31 @@ pub fn replay(vm: &mut Vm, plant: &Plant, log: &LogRun, out: &mut Decisions) {
         .unwrap_or(0.0);
     let mut requested_s = 0.0f64;
     let mut o = HcuOutputs::default();
+    let mut gb = GearboxState::default();
+    let mut gear = log.inputs.first().map_or(0.0, |i| i.gear);
     for inp in &log.inputs {
         let mut i = *inp;
         i.engine_on = requested_s >= crank_s && requested_s > 0.0;
         vm.step(&i, &mut o);
         let on = o.engine_on_req && i.key_on;
         requested_s = if on { requested_s + log.dt_s } else { 0.0 };
+        // A logged gear change interrupts the torque into the box for the
+        // gearbox's shift time, as in closed loop (a launch into first from
+        // standstill is not a shift): the car's power holds that gap.
+        if i.gear != gear && !(gear == 0.0 || (i.v_mps < 0.5 && i.gear == 1.0)) {
+            gb.shift_left_s = plant.gearbox.shift_time_s;
+        }
+        gear = i.gear;
+        let shift_f = plant.gearbox.take_shift_factor(&mut gb, log.dt_s);
+        let mut o2 = o;
+        if shift_f < 1.0 {
+            o2.engine_torque_req_nm *= shift_f;
+            o2.p2_torque_req_nm *= shift_f;
+            if o.clutch_closed_req {
+                o2.p0_torque_req_nm *= shift_f;
+            }
+        }
+        let o = o2;
         let [t_p0, t_p2, t_p3, t_p4] = blend_regen(plant, &i, &o);
         let p = machine_power(
             plant.p2.as_ref(),
