@@ -244,8 +244,8 @@ fn v3_round_trip() {
     }
     // Closed-loop CO2 of the identified strategy against the truth's on the
     // held-out runs: never further off than the shipped prior, and within
-    // 1 % on US06. (On Artemis rural it is +1.5 %, not within the issue's
-    // 1 %: docs/identify.md gives the figures and the reason.)
+    // the 1 % (Artemis rural +0.96 %; it was +1.49 % before the
+    // replay cut the torque at the logged gear changes).
     for s in &HOLDOUT {
         let (a, b, p) = (co2_g(&found.text, s), co2_g(&truth, s), co2_g(&marked(), s));
         eprintln!(
@@ -259,13 +259,11 @@ fn v3_round_trip() {
             "{}: identified further off than the prior",
             s.name
         );
-        if s.name == "us06" {
-            assert!(
-                (a / b - 1.0).abs() <= 0.01,
-                "{}: CO2 {a:.1} g against the truth's {b:.1} g",
-                s.name
-            );
-        }
+        assert!(
+            (a / b - 1.0).abs() <= 0.01,
+            "{}: CO2 {a:.1} g against the truth's {b:.1} g",
+            s.name
+        );
     }
 }
 
@@ -382,7 +380,9 @@ fn v2_round_trip() {
     assert!((aim / 12.0 - 1.0).abs() <= 0.05, "soc_aim {aim}");
     // The threshold map's visited cells against the truth's (0.85 × the
     // prior): within 5 % or 2 km/h. The cells the runs do not pin follow
-    // the pinned ones (settling); without it 4 of the 12 were.
+    // the pinned ones (settling); without it 4 of the 12 were, and 7 before
+    // the replay cut the torque at the logged gear changes (11 now; the
+    // count swings with the noise seed, docs/identify.md).
     let cells: Vec<_> = r
         .values
         .iter()
@@ -397,7 +397,7 @@ fn v2_round_trip() {
         cells.len()
     );
     assert!(
-        cells.len() >= 12 && close >= 7,
+        cells.len() >= 12 && close >= 10,
         "{close} of {} v_hyb cells",
         cells.len()
     );
@@ -519,8 +519,8 @@ fn co2_within_1_pct(stem: &str, identified: &str, truth: &str, prior: &str, hold
 /// the driver's traction request from it (over the vehicle's pedal map)
 /// instead of rebuilding it from the speed, so the request carries the
 /// driver's reaction to the powertrain's transients that the speed log
-/// hides. The stops lose their bias and the hysteresis factor moves
-/// towards the truth's, though not to it (docs/identify.md).
+/// hides. The stops lose their bias; the hysteresis factor stays short of
+/// the truth's, as from the speed alone (docs/identify.md).
 #[test]
 fn v3_round_trip_with_the_pedal_logged() {
     let (found, _) = identify_v3(measured_with_pedal);
@@ -548,9 +548,11 @@ fn v3_round_trip_with_the_pedal_logged() {
         hi.engine_on_agreement
     );
     // What the pedal brings: the stops are no longer early on average
-    // (−0.5 s from the speed alone), and the hysteresis factor comes out
-    // above the whole range that fits as well without it (0.60–0.67; the
-    // truth's is 0.8).
+    // (−0.6 s from the speed alone). The hysteresis factor stays above
+    // 0.67 (the truth's is 0.8): 0.684, against 0.687 from the speed alone
+    // since the replay cuts the torque at the logged gear changes (0.626
+    // from the speed before, when the pedal's 0.688 was above the whole
+    // range that fitted as well without it).
     let bias = hi.stops.mean_s.expect("stops matched");
     assert!(bias.abs() < 0.3, "stops {bias:+.2} s off on average");
     let k_hys = value(r, "k_hys");
