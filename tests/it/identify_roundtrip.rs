@@ -405,9 +405,11 @@ fn v2_round_trip() {
 }
 
 /// V1 (P0 mild hybrid): the engine runs throughout these cycles, so the
-/// engine decisions say nothing; boost never triggers in them. What is
-/// asserted is what holds: the boost threshold is reported unidentified and
-/// the closed-loop CO2 stays within 1 % (docs/identify.md has the values).
+/// engine decisions say nothing; the truth boosts, but only with the pedal
+/// at 53 % or more, where the prior's 40 % and the truth's 50 % decide
+/// alike. What is asserted is what holds: the boost threshold is reported
+/// unidentified and the closed-loop CO2 stays within 1 %
+/// (docs/identify.md has the values).
 #[test]
 fn v1_round_trip() {
     let stem = "v1_p0_mhev";
