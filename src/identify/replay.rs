@@ -83,6 +83,20 @@ fn blend_regen(plant: &Plant, i: &crate::hcu::HcuInputs, o: &HcuOutputs) -> [f64
     [t_p0, t_p2, t_p3, t_p4]
 }
 
+/// The requests with the torque into the gearbox scaled by `shift_f` (the
+/// engine's, the P2's, the P0's with the clutch closed), as
+/// `Act::interrupt_for_shift` does in closed loop.
+fn cut_for_shift(mut o: HcuOutputs, shift_f: f64) -> HcuOutputs {
+    if shift_f < 1.0 {
+        o.engine_torque_req_nm *= shift_f;
+        o.p2_torque_req_nm *= shift_f;
+        if o.clutch_closed_req {
+            o.p0_torque_req_nm *= shift_f;
+        }
+    }
+    o
+}
+
 /// Replay `log` through `vm` (reset first) into `out` (cleared first).
 pub fn replay(vm: &mut Vm, plant: &Plant, log: &LogRun, out: &mut Decisions) {
     vm.reset();
@@ -98,7 +112,8 @@ pub fn replay(vm: &mut Vm, plant: &Plant, log: &LogRun, out: &mut Decisions) {
     let mut requested_s = 0.0f64;
     let mut o = HcuOutputs::default();
     let mut gb = GearboxState::default();
-    let mut gear = log.inputs.first().map_or(0.0, |i| i.gear);
+    // Logged gears are whole numbers (`log_inputs`).
+    let mut gear = log.inputs.first().map_or(0, |i| i.gear as u8);
     for inp in &log.inputs {
         let mut i = *inp;
         i.engine_on = requested_s >= crank_s && requested_s > 0.0;
@@ -106,22 +121,11 @@ pub fn replay(vm: &mut Vm, plant: &Plant, log: &LogRun, out: &mut Decisions) {
         let on = o.engine_on_req && i.key_on;
         requested_s = if on { requested_s + log.dt_s } else { 0.0 };
         // A logged gear change interrupts the torque into the box for the
-        // gearbox's shift time, as in closed loop (a launch into first from
-        // standstill is not a shift): the car's power holds that gap.
-        if i.gear != gear && !(gear == 0.0 || (i.v_mps < 0.5 && i.gear == 1.0)) {
-            gb.shift_left_s = plant.gearbox.shift_time_s;
-        }
-        gear = i.gear;
-        let shift_f = plant.gearbox.take_shift_factor(&mut gb, log.dt_s);
-        let mut o2 = o;
-        if shift_f < 1.0 {
-            o2.engine_torque_req_nm *= shift_f;
-            o2.p2_torque_req_nm *= shift_f;
-            if o.clutch_closed_req {
-                o2.p0_torque_req_nm *= shift_f;
-            }
-        }
-        let o = o2;
+        // gearbox's shift time, as in closed loop: the car's power holds
+        // that gap.
+        plant.gearbox.begin_shift(&mut gb, gear, i.gear as u8, i.v_mps);
+        gear = i.gear as u8;
+        let o = cut_for_shift(o, plant.gearbox.take_shift_factor(&mut gb, log.dt_s));
         let [t_p0, t_p2, t_p3, t_p4] = blend_regen(plant, &i, &o);
         let p = machine_power(
             plant.p2.as_ref(),

@@ -324,10 +324,7 @@ impl Gearbox {
         if g != old {
             st.gear = g;
             st.time_in_gear_s = 0.0;
-            // Launching from standstill into first is not a shift.
-            if !(old == 0 || (v_mps < 0.5 && g == 1)) {
-                st.shift_left_s = self.shift_time_s;
-            }
+            self.begin_shift(st, old, g, v_mps);
         }
         st.time_in_gear_s += dt_s;
         if let Some(tc) = &self.tc {
@@ -341,6 +338,16 @@ impl Gearbox {
             }
         } else {
             st.locked = true;
+        }
+    }
+
+    /// A change of gear from `old` to `new` at `v_mps` starts the shift's
+    /// torque interruption; launching from standstill into first is not a
+    /// shift. (The identification's replay starts it at a logged change.)
+    #[inline]
+    pub fn begin_shift(&self, st: &mut GearboxState, old: u8, new: u8, v_mps: f64) {
+        if new != old && !(old == 0 || (v_mps < 0.5 && new == 1)) {
+            st.shift_left_s = self.shift_time_s;
         }
     }
 
