@@ -276,12 +276,13 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
         // traction, under it in braking (as the plant's driver ends up
         // asking in closed loop, compensating the losses).
         let eta = gb.eff_total(gear).clamp(0.5, 1.0);
+        // A box with a spin loss asks its drag on top, in either direction.
         let trq_req = if pressed.is_some() {
             trq_req
         } else if trq_req > 0.0 {
-            trq_req / eta
+            trq_req / eta + gb.spin_torque_nm(gear, w_in) * ratio
         } else {
-            trq_req * eta
+            trq_req * eta + gb.spin_torque_nm(gear, w_in) * ratio
         };
         let eng = plant.engine.as_ref();
         let w_e = if engine_on[k] { n_eng[k] } else { w_in.max(idle) };

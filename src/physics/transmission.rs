@@ -7,7 +7,10 @@
 //! plant (`sim::plant`), which owns the shafts.
 //!
 //! Efficiency: forward flow T_out = T_in·i·η; reverse flow (wheels drive the
-//! input) T_out = T_in·i/η, so the loss P_in − P_out is ≥ 0 both ways.
+//! input) T_out = T_in·i/η, so the loss P_in − P_out is ≥ 0 both ways. A box
+//! with a spin loss first loses a load-independent drag torque at its input
+//! (oil pump, open clutches, bearings, churning), growing with input speed:
+//! T_out = (T_in − T_spin)·i·η, or ·i/η when that is negative.
 
 use super::map::Table1;
 
@@ -145,6 +148,8 @@ pub struct Gearbox {
     /// Gear ratios, first gear first.
     pub ratios: Vec<f64>,
     pub efficiency: Vec<f64>,
+    /// Load-independent drag at the input; `None`: none.
+    pub spin: Option<SpinLoss>,
     pub final_ratio: f64,
     pub final_eff: f64,
     pub shift_time_s: f64,
@@ -158,6 +163,26 @@ pub struct Gearbox {
     /// Peak torque of everything driving the input shaft (engine + machines),
     /// N·m, for the "can the next gear deliver it" test; infinite = no test.
     pub shaft_torque_max_nm: f64,
+}
+
+/// The box's drag torque at its input whatever the load it carries:
+/// T_spin = `torque_nm` + `nm_per_radps`·ω_in, faded in over the first
+/// `SPIN_FADE_RADPS` of input speed so that a box at rest holds nothing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpinLoss {
+    pub torque_nm: f64,
+    pub nm_per_radps: f64,
+}
+
+/// Input speed (100 rpm) below which the spin loss fades to zero at rest.
+pub const SPIN_FADE_RADPS: f64 = 100.0 * std::f64::consts::PI / 30.0;
+
+impl SpinLoss {
+    #[inline]
+    pub fn torque_at(&self, w_in: f64) -> f64 {
+        let w = w_in.abs();
+        (self.torque_nm + self.nm_per_radps * w) * (w / SPIN_FADE_RADPS).min(1.0)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -204,7 +229,27 @@ impl Gearbox {
         }
     }
 
-    /// Wheel torque from input torque in `gear` (see the module doc for the loss direction).
+    /// The spin loss at input speed `w_in` in `gear`, N·m (0 in neutral or without one).
+    #[inline]
+    pub fn spin_torque_nm(&self, gear: u8, w_in: f64) -> f64 {
+        match self.spin {
+            Some(s) if gear != 0 && gear as usize <= self.ratios.len() => s.torque_at(w_in),
+            _ => 0.0,
+        }
+    }
+
+    /// Wheel torque from input torque in `gear` at input speed `w_in`: the
+    /// spin loss first, then the efficiency (see the module doc).
+    #[inline]
+    pub fn to_wheel_at(&self, gear: u8, t_in: f64, w_in: f64) -> f64 {
+        match self.spin {
+            None => self.to_wheel(gear, t_in),
+            Some(_) => self.to_wheel(gear, t_in - self.spin_torque_nm(gear, w_in)),
+        }
+    }
+
+    /// Wheel torque from input torque in `gear`, without the spin loss (see
+    /// the module doc for the loss direction).
     #[inline]
     pub fn to_wheel(&self, gear: u8, t_in: f64) -> f64 {
         let i = self.ratio_total(gear);
@@ -387,6 +432,7 @@ mod tests {
             kind: GearboxKind::Automatic,
             ratios: vec![4.0, 2.5, 1.6, 1.2, 1.0, 0.8],
             efficiency: vec![0.96; 6],
+            spin: None,
             final_ratio: 3.5,
             final_eff: 0.98,
             shift_time_s: 0.5,
@@ -432,6 +478,31 @@ mod tests {
         let back = g.to_wheel(3, -100.0);
         assert!((back + 100.0 * 1.6 * 3.5 / (0.96 * 0.98)).abs() < 1e-9);
         assert_eq!(g.to_wheel(0, 100.0), 0.0);
+    }
+
+    #[test]
+    fn spin_loss_is_lost_at_any_load_and_fades_at_rest() {
+        let mut g = box6();
+        g.spin = Some(SpinLoss {
+            torque_nm: 2.0,
+            nm_per_radps: 0.01,
+        });
+        let w = 157.0; // 1500 rpm
+        let spin = 2.0 + 0.01 * w;
+        let (i, eta) = (1.6 * 3.5, 0.96 * 0.98);
+        // Traction: the drag comes off the input torque before the gears.
+        assert!((g.to_wheel_at(3, 100.0, w) - (100.0 - spin) * i * eta).abs() < 1e-9);
+        // No input torque: the wheels drive the drag (coasting loses it too).
+        assert!((g.to_wheel_at(3, 0.0, w) + spin * i / eta).abs() < 1e-9);
+        // Loss ≥ 0 both ways: input power ≥ wheel power (wheel speed w / i).
+        for t_in in [-200.0, -10.0, 0.0, 1.0, spin, 50.0, 300.0] {
+            let p_loss = t_in * w - g.to_wheel_at(3, t_in, w) * w / i;
+            assert!(p_loss >= 0.0, "loss {p_loss} W at {t_in} N·m");
+        }
+        // At rest and in neutral nothing is lost.
+        assert_eq!(g.to_wheel_at(3, 0.0, 0.0), 0.0);
+        assert_eq!(g.spin_torque_nm(0, w), 0.0);
+        assert!(g.spin_torque_nm(3, 0.5 * SPIN_FADE_RADPS) < 0.51 * spin);
     }
 
     #[test]

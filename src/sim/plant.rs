@@ -554,6 +554,10 @@ fn gearbox(
         },
         ratios: t.gear_ratios.clone(),
         efficiency: t.gear_efficiency.clone(),
+        spin: t.spin_loss.as_ref().map(|l| crate::physics::transmission::SpinLoss {
+            torque_nm: l.torque_nm,
+            nm_per_radps: l.per_1000rpm_nm / (1000.0 * std::f64::consts::PI / 30.0),
+        }),
         final_ratio: t.final_drive_ratio,
         final_eff: t.final_drive_efficiency,
         shift_time_s: t.shift_time_s,

@@ -347,12 +347,25 @@ pub struct TorqueConverterSpec {
     pub lockup_speed_rpm: f64,
 }
 
+/// Gearbox drag torque at the input: `torque_nm` + `per_1000rpm_nm` per
+/// 1000 rpm of input speed, whatever the torque carried.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SpinLossSpec {
+    pub torque_nm: f64,
+    pub per_1000rpm_nm: f64,
+}
+
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TransmissionSpec {
     pub kind: GearboxKindSpec,
     pub gear_ratios: Vec<f64>,
     pub gear_efficiency: Vec<f64>,
+    /// Load-independent drag at the gearbox input (pump, clutch and bearing
+    /// drag); `gear_efficiency` is then the torque-proportional part only.
+    #[serde(default)]
+    pub spin_loss: Option<SpinLossSpec>,
     pub final_drive_ratio: f64,
     pub final_drive_efficiency: f64,
     #[serde(default)]

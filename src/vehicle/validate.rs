@@ -525,6 +525,11 @@ fn transmission(c: &mut Checker, t: &TransmissionSpec) {
             c.efficiency(&format!("{b}.gear_efficiency[{i}]"), *e);
         }
     }
+    if let Some(l) = &t.spin_loss {
+        // A drag of more than 50 N·m at the input is a unit slip, not a gearbox.
+        c.range("transmission.spin_loss.torque_nm", l.torque_nm, 0.0, 50.0);
+        c.range("transmission.spin_loss.per_1000rpm_nm", l.per_1000rpm_nm, 0.0, 50.0);
+    }
     c.positive("transmission.final_drive_ratio", t.final_drive_ratio);
     c.efficiency("transmission.final_drive_efficiency", t.final_drive_efficiency);
     c.range("transmission.shift_time_s", t.shift_time_s, 0.0, 5.0);

@@ -57,6 +57,11 @@ fn a_missing_load_is_found_with_the_strategy_competing_and_paired() {
         );
     }
     println!("{}", r.to_text());
+    let first_cv = r.effects.iter().find(|e| e.rank == Some(1)).map(|e| e.cv_score);
+    println!(
+        "strategy named: {} (first selected effect's score {first_cv:?})",
+        st.named
+    );
     // The load the model lacks is found, with the strategy competing.
     assert_eq!(
         r.selected.first().map(String::as_str),

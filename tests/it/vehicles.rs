@@ -152,6 +152,19 @@ fn efficiency_above_one_is_rejected() {
 }
 
 #[test]
+fn negative_gearbox_spin_loss_is_rejected() {
+    let src = v1_src().replace(
+        "final_drive_efficiency: 0.98",
+        "final_drive_efficiency: 0.98,\n        spin_loss: (torque_nm: -2.0, per_1000rpm_nm: 1.1)",
+    );
+    rejects(
+        &src,
+        "transmission.spin_loss.torque_nm",
+        "must be within [0, 50], is -2",
+    );
+}
+
+#[test]
 fn wrong_type_and_bad_enum_point_at_the_field() {
     let src = v1_src().replace("drive: fwd", "drive: sideways");
     rejects(&src, "body.drive", "sideways");

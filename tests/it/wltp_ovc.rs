@@ -125,14 +125,17 @@ fn cs_correction_moves_the_co2_along_the_battery_balance_to_zero() {
 
 #[test]
 fn cs_correction_of_the_ovc_procedure_weights_the_corrected_cs_test() {
+    // At the default step: with 0.5 s steps V3's CS test starts at its 6 %
+    // floor, where every start SOC of the series forces the engine alike and
+    // there is no slope to correct along (refused, as it should be).
     let (v, src) = vehicle_and_strategy("v3_p2_phev");
-    let mut vm = compile(&v, &src, 0.5);
+    let mut vm = compile(&v, &src, 0.1);
     let plant = emsc::sim::Plant::from_spec(&v.spec, &Default::default())
         .unwrap()
         .with_initial_soc(1.0);
     let cycle = emsc::cycle::bundled("wltc3b").unwrap();
-    let mut r = ovc_procedure(&plant, &cycle, &mut vm, 0.5, None, 10).unwrap();
-    r.correct_cs(&plant, &cycle.resample(0.5).unwrap(), &mut vm).unwrap();
+    let mut r = ovc_procedure(&plant, &cycle, &mut vm, 0.1, None, 10).unwrap();
+    r.correct_cs(&plant, &cycle.resample(0.1).unwrap(), &mut vm).unwrap();
     let c = r.cs_correction.as_ref().unwrap();
     // The series' own run is the procedure's CS test.
     assert_eq!(c.co2_uncorrected_g_per_km, r.cs_co2_g_per_km);

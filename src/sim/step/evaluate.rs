@@ -169,7 +169,7 @@ impl Plant {
             }
         }
 
-        let t_gb = self.gearbox.to_wheel(c.gear, t_in);
+        let t_gb = self.gearbox.to_wheel_at(c.gear, t_in, c.w_g);
         let r = self.body.wheel_radius_m;
         // The e-axle adds at its wheels, a P3 on the gearbox's axle past the
         // gearbox (a shift does not cut either); at zero current they drag.
