@@ -14,9 +14,13 @@ fn soc_target_pct(v_kmh: f64) -> f64 {
 }
 
 fn wltc() -> emsc::sim::SimResult {
+    wltc_with(None)
+}
+
+fn wltc_with(strategy: Option<&SourceFile>) -> emsc::sim::SimResult {
     run_vm(
         "v1_p0_mhev",
-        None,
+        strategy,
         &emsc::cycle::bundled("wltc3b").unwrap(),
         &RunOpts {
             soc0: Some(0.4),
@@ -25,23 +29,59 @@ fn wltc() -> emsc::sim::SimResult {
     )
 }
 
-#[test]
-fn no_regen_below_the_calibrated_speed() {
-    let r = wltc();
+/// Over the WLTC the BSG recuperates, and the strategy never asks it to
+/// below the calibrated 10 km/h (where it acts as a plain brake and the
+/// friction brakes stop the car). The request is what is judged: the
+/// vehicle's own regen window fades the BSG out below 15 km/h as well, so
+/// the delivered torque alone would not tell a strategy without the cut-off.
+fn regen_only_above_the_calibrated_speed(strategy: Option<&SourceFile>) -> Result<String, String> {
+    let r = wltc_with(strategy);
     let t = &r.trace;
-    let (v, req, p0) = (
+    let (v, req, p0, p0_req) = (
         t.column(col::SPEED_KMH),
         t.column(col::WHEEL_TORQUE_REQ_NM),
         t.column(col::P0_TORQUE_NM),
+        t.column(col::P0_REQ_TORQUE_NM),
     );
-    let regen: Vec<usize> = (0..v.len()).filter(|&k| req[k] < 0.0 && p0[k] < -0.5).collect();
-    let low: Vec<usize> = regen.iter().copied().filter(|&k| v[k] < 10.0).collect();
-    println!("V1 WLTC: {} regen steps, {} below 10 km/h", regen.len(), low.len());
-    assert!(!regen.is_empty(), "the BSG never recuperated");
-    assert!(
-        low.is_empty(),
-        "BSG regen below 10 km/h at t = {:?} s",
-        low.first().map(|&k| t.column(col::TIME_S)[k])
+    let regen = (0..v.len()).filter(|&k| req[k] < 0.0 && p0[k] < -0.5).count();
+    let low: Vec<usize> = (0..v.len())
+        .filter(|&k| req[k] < 0.0 && p0_req[k] < -0.5 && v[k] < 10.0)
+        .collect();
+    let seen = format!("{regen} regen steps, {} steps asking regen below 10 km/h", low.len());
+    if regen == 0 {
+        return Err(format!("the BSG never recuperated: {seen}"));
+    }
+    if let Some(&k) = low.first() {
+        return Err(format!(
+            "BSG regen asked below 10 km/h from t = {:.1} s: {seen}",
+            t.column(col::TIME_S)[k]
+        ));
+    }
+    Ok(seen)
+}
+
+#[test]
+fn no_regen_below_the_calibrated_speed() {
+    passes_and_rejects(
+        regen_only_above_the_calibrated_speed,
+        &[
+            (
+                "no cut-off speed",
+                mutant(
+                    "v1_p0_mhev",
+                    "param v_regen_min    : km/h = 10 km/h;",
+                    "param v_regen_min    : km/h = 0 km/h;",
+                ),
+            ),
+            (
+                "no recuperation",
+                mutant(
+                    "v1_p0_mhev",
+                    "param v_regen_min    : km/h = 10 km/h;",
+                    "param v_regen_min    : km/h = 300 km/h;",
+                ),
+            ),
+        ],
     );
 }
 
@@ -133,8 +173,12 @@ fn at_steady_speed_boost_only_up_to_40_kmh() {
     assert!(m > 0);
 }
 
+/// The SOC stays within the BSG's usable window over the WLTC. (Whether it
+/// follows the speed-dependent target is `soc_settles_on_the_speed_target`:
+/// over the WLTC a SOC held flat at 40 % is closer to the target on
+/// average than the strategy's, so the mean deviation decides nothing.)
 #[test]
-fn soc_stays_near_the_speed_dependent_target() {
+fn soc_stays_within_its_window_over_the_wltc() {
     let r = wltc();
     let t = &r.trace;
     let (v, soc) = (t.column(col::SPEED_KMH), t.column(col::SOC_PCT));
@@ -147,7 +191,6 @@ fn soc_stays_near_the_speed_dependent_target() {
         "V1 WLTC: SOC {lo:.1} .. {hi:.1} %, mean |SOC − target| = {dev:.1} points, CO2 {:.1} g/km",
         r.summary.co2_g_per_km
     );
-    assert!(dev < 15.0, "SOC strays {dev:.1} points from its target on average");
     assert!(lo > 5.0 && hi < 75.0, "SOC left 5-75 %: {lo:.1} .. {hi:.1}");
 }
 

@@ -70,11 +70,13 @@ fn nedc_charge_depleting_from_66_pct_ends_near_45_pct_engine_off() {
     assert!((end - 45.0).abs() <= 4.0, "end SOC {end:.2} %, expected 45 ± 4");
 }
 
-#[test]
-fn charge_sustaining_wltc_keeps_soc_and_ev_below_20_kmh() {
+/// A CS WLTC from the aim (13 %): the SOC back within 2 points at the end
+/// and inside the CS window 6-15 % all the way; no engine below 20 km/h;
+/// the engine needed at least once.
+fn charge_sustaining_wltc(strategy: Option<&SourceFile>) -> Result<String, String> {
     let r = run_vm(
         "v3_p2_phev",
-        None,
+        strategy,
         &wltc(),
         &RunOpts {
             soc0: Some(0.13),
@@ -83,14 +85,53 @@ fn charge_sustaining_wltc_keeps_soc_and_ev_below_20_kmh() {
     );
     let s = &r.summary;
     let d = s.soc_end_pct - s.soc_start_pct;
-    println!(
-        "V3 CS WLTC: SOC {:.2} → {:.2} % (Δ {d:+.2}), {} engine starts, CO2 {:.1} g/km",
+    let soc = r.trace.column(col::SOC_PCT);
+    let (lo, hi) = soc
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+    let (n, first) = engine_on_below(&r.trace, 20.0);
+    let seen = format!(
+        "SOC {:.2} → {:.2} % (Δ {d:+.2}, {lo:.2} .. {hi:.2} %), {} engine starts, {n} steps with the engine on below 20 km/h, CO2 {:.1} g/km",
         s.soc_start_pct, s.soc_end_pct, s.engine_starts, s.co2_g_per_km
     );
-    assert!(d.abs() <= 2.0, "ΔSOC {d:+.2} points over a CS WLTC");
-    let (n, first) = engine_on_below(&r.trace, 20.0);
-    assert_eq!(n, 0, "engine on below 20 km/h for {n} steps (first at {first:?} s)");
-    assert!(s.engine_starts >= 1, "a CS WLTC needs the engine");
+    if d.abs() > 2.0 {
+        return Err(format!("ΔSOC over 2 points: {seen}"));
+    }
+    if lo < 6.0 || hi > 15.0 {
+        return Err(format!("SOC left the CS window 6-15 %: {seen}"));
+    }
+    if n > 0 {
+        return Err(format!("engine on below 20 km/h (first at {first:?} s): {seen}"));
+    }
+    if s.engine_starts == 0 {
+        return Err(format!("a CS WLTC needs the engine: {seen}"));
+    }
+    Ok(seen)
+}
+
+#[test]
+fn charge_sustaining_wltc_keeps_soc_and_ev_below_20_kmh() {
+    passes_and_rejects(
+        charge_sustaining_wltc,
+        &[
+            (
+                "no load-point shift",
+                mutant(
+                    "v3_p2_phev",
+                    "clamp((soc_aim - soc) / 4 %, 0, 1.5)",
+                    "clamp((soc_aim - soc) / 4 %, 0, 0)",
+                ),
+            ),
+            (
+                "the engine kept on when slow",
+                mutant(
+                    "v3_p2_phev",
+                    "on prio 1 first_gear || too_slow -> EngineStop;",
+                    "on prio 1 first_gear -> EngineStop;",
+                ),
+            ),
+        ],
+    );
 }
 
 /// A ramp test at constant speed: `v_kmh` on a grade rising slowly from 0
