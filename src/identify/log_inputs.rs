@@ -276,13 +276,51 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
         // traction, under it in braking (as the plant's driver ends up
         // asking in closed loop, compensating the losses).
         let eta = gb.eff_total(gear).clamp(0.5, 1.0);
-        // A box with a spin loss asks its drag on top, in either direction.
+        // A box with a spin loss asks its drag on top in traction. Braking,
+        // the machines take at most the brakes' regenerative share and the
+        // friction brakes make up the rest of the request, so the drag is
+        // asked back only where the powertrain alone brakes (mild braking,
+        // coasting), where the driver answers it, up to a touch of pedal.
+        let spin = gb.spin_torque_nm(gear, w_in) * ratio;
+        let uncompensated = trq_req;
         let trq_req = if pressed.is_some() {
             trq_req
         } else if trq_req > 0.0 {
-            trq_req / eta + gb.spin_torque_nm(gear, w_in) * ratio
+            trq_req / eta + spin
+        } else if spin > 0.0 {
+            // Braking `need` with the machines at `share` of the request:
+            // the powertrain gives (share·req − drag)/η at the wheels, and
+            // where that falls short the friction brakes fill up to the
+            // request itself.
+            let need = trq_req;
+            let share = plant.brakes.regen_fraction(
+                -need / (r * body.m_eq_kg),
+                vk,
+                plant.regen_window_speed(w_in, w_in, w_in),
+            );
+            let x = need * eta + spin;
+            let asked = if x >= 0.0 {
+                x // the drag alone brakes enough: a touch of pedal
+            } else if share > 0.0 && x / share > need {
+                x / share // the machines alone brake, with less asked
+            } else {
+                need // the friction brakes make up the rest
+            };
+            // A logged pedal that is released asks no traction.
+            if logged_pedal.is_some() {
+                asked.min(0.0)
+            } else {
+                asked
+            }
         } else {
-            trq_req * eta + gb.spin_torque_nm(gear, w_in) * ratio
+            trq_req * eta
+        };
+        // Where the drag turned a coast into a touch of traction, the driver's
+        // pedal says so (as the plant's driver: pedal² × full load).
+        let (pedal, brake_pedal) = if uncompensated <= 0.0 && trq_req > 0.0 {
+            ((trq_req / full_load).min(1.0).sqrt(), 0.0)
+        } else {
+            (pedal, brake_pedal)
         };
         let eng = plant.engine.as_ref();
         let w_e = if engine_on[k] { n_eng[k] } else { w_in.max(idle) };

@@ -29,8 +29,8 @@ fn wltc_with(strategy: Option<&SourceFile>) -> emsc::sim::SimResult {
     )
 }
 
-/// Over the WLTC the BSG recuperates, and the strategy never asks it to
-/// below the calibrated 10 km/h (where it acts as a plain brake and the
+/// Over the WLTC the BSG recuperates, the strategy asks it to down to the
+/// calibrated 10 km/h and never below (where it acts as a plain brake and the
 /// friction brakes stop the car). The request is what is judged: the
 /// vehicle's own regen window fades the BSG out below 15 km/h as well, so
 /// the delivered torque alone would not tell a strategy without the cut-off.
@@ -44,12 +44,21 @@ fn regen_only_above_the_calibrated_speed(strategy: Option<&SourceFile>) -> Resul
         t.column(col::P0_REQ_TORQUE_NM),
     );
     let regen = (0..v.len()).filter(|&k| req[k] < 0.0 && p0[k] < -0.5).count();
-    let low: Vec<usize> = (0..v.len())
-        .filter(|&k| req[k] < 0.0 && p0_req[k] < -0.5 && v[k] < 10.0)
-        .collect();
-    let seen = format!("{regen} regen steps, {} steps asking regen below 10 km/h", low.len());
+    let asks = |k: usize| req[k] < 0.0 && p0_req[k] < -0.5;
+    let low: Vec<usize> = (0..v.len()).filter(|&k| asks(k) && v[k] < 10.0).collect();
+    // Just above the cut-off it does ask (the vehicle's window fades it in).
+    let near = (0..v.len())
+        .filter(|&k| asks(k) && (10.0..15.0).contains(&v[k]))
+        .count();
+    let seen = format!(
+        "{regen} regen steps, {} steps asking regen below 10 km/h, {near} at 10-15 km/h",
+        low.len()
+    );
     if regen == 0 {
         return Err(format!("the BSG never recuperated: {seen}"));
+    }
+    if near == 0 {
+        return Err(format!("no regen asked just above the 10 km/h cut-off: {seen}"));
     }
     if let Some(&k) = low.first() {
         return Err(format!(
@@ -71,6 +80,14 @@ fn no_regen_below_the_calibrated_speed() {
                     "v1_p0_mhev",
                     "param v_regen_min    : km/h = 10 km/h;",
                     "param v_regen_min    : km/h = 0 km/h;",
+                ),
+            ),
+            (
+                "cut-off at 30 km/h",
+                mutant(
+                    "v1_p0_mhev",
+                    "param v_regen_min    : km/h = 10 km/h;",
+                    "param v_regen_min    : km/h = 30 km/h;",
                 ),
             ),
             (

@@ -72,7 +72,7 @@ fn nedc_charge_depleting_from_66_pct_ends_near_45_pct_engine_off() {
 
 /// A CS WLTC from the aim (13 %): the SOC back within 2 points at the end
 /// and inside the CS window 6-15 % all the way; no engine below 20 km/h;
-/// the engine needed at least once.
+/// the engine charging the battery by load-point shift for 5 minutes at least.
 fn charge_sustaining_wltc(strategy: Option<&SourceFile>) -> Result<String, String> {
     let r = run_vm(
         "v3_p2_phev",
@@ -90,8 +90,17 @@ fn charge_sustaining_wltc(strategy: Option<&SourceFile>) -> Result<String, Strin
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
     let (n, first) = engine_on_below(&r.trace, 20.0);
+    // Load-point shift: the engine charging the battery while it drives.
+    let dt = r.trace.column(col::TIME_S)[1] - r.trace.column(col::TIME_S)[0];
+    let charging_s = r
+        .trace
+        .column(col::MODE)
+        .iter()
+        .filter(|m| emsc::hcu::Mode::from_code(**m) == Some(emsc::hcu::Mode::Charge))
+        .count() as f64
+        * dt;
     let seen = format!(
-        "SOC {:.2} → {:.2} % (Δ {d:+.2}, {lo:.2} .. {hi:.2} %), {} engine starts, {n} steps with the engine on below 20 km/h, CO2 {:.1} g/km",
+        "SOC {:.2} → {:.2} % (Δ {d:+.2}, {lo:.2} .. {hi:.2} %), {} engine starts, {n} steps with the engine on below 20 km/h, {charging_s:.0} s of load-point shift, CO2 {:.1} g/km",
         s.soc_start_pct, s.soc_end_pct, s.engine_starts, s.co2_g_per_km
     );
     if d.abs() > 2.0 {
@@ -103,8 +112,10 @@ fn charge_sustaining_wltc(strategy: Option<&SourceFile>) -> Result<String, Strin
     if n > 0 {
         return Err(format!("engine on below 20 km/h (first at {first:?} s): {seen}"));
     }
-    if s.engine_starts == 0 {
-        return Err(format!("a CS WLTC needs the engine: {seen}"));
+    // 712 s as shipped; a strategy without it still shows about 76 s of
+    // "charge" in the one-step transients of the split.
+    if charging_s < 300.0 {
+        return Err(format!("under 5 minutes of load-point shift: {seen}"));
     }
     Ok(seen)
 }
