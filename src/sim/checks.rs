@@ -11,6 +11,12 @@ pub const MAX_AUDIT_RESIDUAL: f64 = 5e-3;
 pub const MAX_SPEED_ERROR_KMH: f64 = 5.0;
 /// Largest distance deviation from the cycle of a run that followed it, %.
 pub const MAX_DISTANCE_ERROR_PCT: f64 = 2.0;
+/// Largest share of steps whose driver request flips sign right after a
+/// flip. A sound run stays under 1 % at any step (the bundled vehicles on
+/// the WLTC at 0.1-1 s: ≤ 0.7 %, V2 1.7 % at 0.2 s); a speed loop that
+/// oscillates at a coarse step (a strategy's one-step `prev` feedback
+/// against the driver's gain) reaches 6-51 %.
+pub const MAX_REQUEST_ALTERNATION: f64 = 0.05;
 
 /// The outcome of the checks, also written into the JSON summary (`checks`).
 #[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
@@ -57,6 +63,15 @@ impl Summary {
             findings.push(format!(
                 "the car did not follow the cycle: up to {:.1} km/h off the target speed, distance {:.3} km of {:.3} km ({d_pct:+.1} %); bounds {MAX_SPEED_ERROR_KMH} km/h and {MAX_DISTANCE_ERROR_PCT} %: its figures are not the cycle's",
                 self.max_speed_error_kmh, self.distance_km, self.target_distance_km
+            ));
+        }
+        let alt = self.request_alternation_share;
+        if alt > MAX_REQUEST_ALTERNATION {
+            findings.push(format!(
+                "the driver's request flipped between traction and braking from one step to the next in {:.1} % of the steps (a sound run: under 2 %; flagged above {} %): the closed loop oscillates at this step of {} s and its figures are not the vehicle's; run with a smaller --dt (the default 0.1 s)",
+                alt * 100.0,
+                MAX_REQUEST_ALTERNATION * 100.0,
+                self.dt_s
             ));
         }
         let mut non_finite = Vec::new();

@@ -45,6 +45,11 @@ pub struct Summary {
     pub engine_starts: u32,
     /// Steps in which a component limit (traction, battery power) cut the requests.
     pub limited_steps: u32,
+    /// Share of the steps whose driver request flipped between traction and
+    /// braking right after a flip (the checks' oscillation test; not in the JSON).
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub request_alternation_share: f64,
     /// Mode name → share of the time.
     pub time_share: BTreeMap<String, f64>,
     pub energy_by_mode: BTreeMap<String, ModeEnergy>,

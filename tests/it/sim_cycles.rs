@@ -114,3 +114,50 @@ fn the_ovc_report_draws_its_cycles_and_both_tests() {
     assert!(page.contains(&format!("{:.1} g/km", r.weighted_co2_g_per_km)));
     assert!(page.contains("The charge-sustaining test"));
 }
+
+/// A coarse step makes the V3 strategy's one-step feedback (its motor
+/// torque is the request less the engine's of the previous step) fight the
+/// driver's speed loop: the request flips sign every step and the SOC
+/// drains (13 → 7.9 % at 0.5 s against 13 → 13.9 % at 0.1 s). The run says
+/// so; at the default step it does not, nor does a conventional car at 1 s.
+#[test]
+fn a_speed_loop_oscillating_at_a_coarse_step_is_a_finding() {
+    use crate::common::vehicles::{run_vm, RunOpts};
+    let wltc = emsc::cycle::bundled("wltc3b").unwrap();
+    let at = |stem: &str, dt: f64| {
+        run_vm(
+            stem,
+            None,
+            &wltc,
+            &RunOpts {
+                soc0: Some(0.13),
+                dt,
+                ..Default::default()
+            },
+        )
+        .summary
+    };
+    let (fine, coarse) = (at("v3_p2_phev", 0.1), at("v3_p2_phev", 0.5));
+    println!(
+        "V3 WLTC: alternating requests {:.2} % at 0.1 s (SOC → {:.1} %), {:.1} % at 0.5 s (SOC → {:.1} %)",
+        100.0 * fine.request_alternation_share,
+        fine.soc_end_pct,
+        100.0 * coarse.request_alternation_share,
+        coarse.soc_end_pct
+    );
+    assert!(fine.checks().all_pass(), "{:?}", fine.checks().findings);
+    let c = coarse.checks();
+    assert!(
+        c.findings
+            .iter()
+            .any(|f| f.contains("oscillates at this step of 0.5 s")),
+        "{:?}",
+        c.findings
+    );
+    let conv = at("conv_gasoline", 1.0);
+    assert!(
+        conv.request_alternation_share < 0.02,
+        "{}",
+        conv.request_alternation_share
+    );
+}

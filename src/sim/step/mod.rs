@@ -112,6 +112,7 @@ impl Plant {
         let limited = self.traction_limit(pre, &ctx, s.grade_sc, &mut req)
             | self.battery_limits(pre, &ctx, &lim.blim, net.p_dcdc_in, p_hv_extra, &mut req);
         io.tally.limited_steps += u32::from(limited);
+        io.tally.note_request(drv.d.wheel_torque_req_nm);
         self.fuel_effects(st, eng.started, s.dt, &mut req.ev);
         let out = Outcome {
             s: &s,

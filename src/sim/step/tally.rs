@@ -14,6 +14,12 @@ pub struct Tally {
     pub max_err_mps: f64,
     pub fuel_g: f64,
     pub limited_steps: u32,
+    /// Steps whose driver request changed sign after a step that had
+    /// changed it too (+ − + or − + −): the speed loop oscillating.
+    pub request_alternations: u32,
+    pub steps: u32,
+    /// Signs of the last two requests (0 before the first).
+    req_signs: [i8; 2],
 }
 
 impl Tally {
@@ -24,6 +30,18 @@ impl Tally {
             phase_batt_j: vec![0.0; n_phases],
             ..Tally::default()
         }
+    }
+
+    /// Counts a step's driver request for the alternation check.
+    #[inline]
+    pub fn note_request(&mut self, req_nm: f64) {
+        let s = if req_nm > 0.0 { 1 } else { -1 };
+        let [a, b] = self.req_signs;
+        if a != 0 && s != b && b != a {
+            self.request_alternations += 1;
+        }
+        self.req_signs = [b, s];
+        self.steps += 1;
     }
 
     /// Everything back to zero, keeping the per-phase storage.
