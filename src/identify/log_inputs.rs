@@ -234,6 +234,8 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
         // driver makes it (full load × pedal², the losses included); released,
         // the request is the braking or coasting the road load implies.
         let pressed = logged_pedal.map(|p| p[k]).filter(|&p| p > PEDAL_PRESSED);
+        // The plant driver's pedal map inverted: pedal² × full load.
+        let pedal_for = |t: f64| (t / full_load).min(1.0).sqrt();
         let trq_req = match (logged_pedal, pressed) {
             (Some(_), Some(p)) => full_load * p.min(1.0) * p.min(1.0),
             (Some(_), None) => rebuilt.min(0.0),
@@ -241,7 +243,7 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
         };
         let pedal = match pressed {
             Some(p) => p.min(1.0),
-            None if logged_pedal.is_none() && trq_req > 0.0 => (trq_req / full_load).min(1.0).sqrt(),
+            None if logged_pedal.is_none() && trq_req > 0.0 => pedal_for(trq_req),
             None => 0.0,
         };
         let brake_pedal = if trq_req < 0.0 && plant.brake_capacity_nm > 0.0 {
@@ -293,11 +295,7 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
             // where that falls short the friction brakes fill up to the
             // request itself.
             let need = trq_req;
-            let share = plant.brakes.regen_fraction(
-                -need / (r * body.m_eq_kg),
-                vk,
-                plant.regen_window_speed(w_in, w_in, w_in),
-            );
+            let share = plant.regen_share(need, vk, plant.regen_window_speed(w_in, w_in, w_in));
             let x = need * eta + spin;
             let asked = if x >= 0.0 {
                 x // the drag alone brakes enough: a touch of pedal
@@ -318,7 +316,7 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
         // Where the drag turned a coast into a touch of traction, the driver's
         // pedal says so (as the plant's driver: pedal² × full load).
         let (pedal, brake_pedal) = if uncompensated <= 0.0 && trq_req > 0.0 {
-            ((trq_req / full_load).min(1.0).sqrt(), 0.0)
+            (pedal_for(trq_req), 0.0)
         } else {
             (pedal, brake_pedal)
         };

@@ -58,11 +58,8 @@ fn blend_regen(plant: &Plant, i: &crate::hcu::HcuInputs, o: &HcuOutputs) -> [f64
     if !(req < 0.0 && (i.ratio_total > 0.0 || plant.past_gearbox())) {
         return [t_p0, t_p2, t_p3, t_p4];
     }
-    let r = plant.body.wheel_radius_m;
     let w_m = plant.regen_window_speed(i.p2_speed_radps, i.p3_speed_radps, i.p0_speed_radps);
-    let share = plant
-        .brakes
-        .regen_fraction(-req / (r * plant.body.m_eq_kg), i.v_mps, w_m);
+    let share = plant.regen_share(req, i.v_mps, w_m);
     let belt = plant.p0.as_ref().map(|u| u.belt_ratio).unwrap_or(0.0);
     let k0 = if o.clutch_closed_req { belt * i.ratio_total } else { 0.0 };
     let mut neg = t_p0.min(0.0) * k0 + t_p2.min(0.0) * i.ratio_total;

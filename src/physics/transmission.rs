@@ -242,10 +242,8 @@ impl Gearbox {
     /// spin loss first, then the efficiency (see the module doc).
     #[inline]
     pub fn to_wheel_at(&self, gear: u8, t_in: f64, w_in: f64) -> f64 {
-        match self.spin {
-            None => self.to_wheel(gear, t_in),
-            Some(_) => self.to_wheel(gear, t_in - self.spin_torque_nm(gear, w_in)),
-        }
+        // Without a spin loss this subtracts +0.0: the same bits as `to_wheel`.
+        self.to_wheel(gear, t_in - self.spin_torque_nm(gear, w_in))
     }
 
     /// Wheel torque from input torque in `gear`, without the spin loss (see

@@ -12,7 +12,7 @@ pub const MAX_SPEED_ERROR_KMH: f64 = 5.0;
 /// Largest distance deviation from the cycle of a run that followed it, %.
 pub const MAX_DISTANCE_ERROR_PCT: f64 = 2.0;
 /// Largest share of steps whose driver request flips sign right after a
-/// flip. A sound run stays under 1 % at any step (the bundled vehicles on
+/// flip. A sound run stays under 2 % at any step (the bundled vehicles on
 /// the WLTC at 0.1-1 s: ≤ 0.7 %, V2 1.7 % at 0.2 s); a speed loop that
 /// oscillates at a coarse step (a strategy's one-step `prev` feedback
 /// against the driver's gain) reaches 6-51 %.

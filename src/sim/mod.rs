@@ -362,7 +362,7 @@ impl<'a> Simulation<'a> {
             soc_true_end_pct: st.bat.soc * 100.0,
             engine_starts: st.starts,
             limited_steps: t.limited_steps,
-            request_alternation_share: f64::from(t.request_alternations) / f64::from(t.steps.max(1)),
+            request_alternation_share: f64::from(t.request_alternations) / self.done.max(1) as f64,
             time_share,
             energy_by_mode,
             phases,

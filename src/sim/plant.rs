@@ -388,6 +388,16 @@ impl Plant {
         }
     }
 
+    /// The brakes' regenerative share of a braking request `req_nm` (wheel
+    /// torque, < 0) at `v_mps`, the window read at machine speed `w_m`
+    /// (`regen_window_speed`): the closed loop's blending and the
+    /// identification's replay and request share it.
+    #[inline(always)]
+    pub fn regen_share(&self, req_nm: f64, v_mps: f64, w_m: f64) -> f64 {
+        let decel = -req_nm / (self.body.wheel_radius_m * self.body.m_eq_kg);
+        self.brakes.regen_fraction(decel, v_mps, w_m)
+    }
+
     /// Number of electric machines.
     pub fn n_machines(&self) -> usize {
         [

@@ -125,9 +125,8 @@ impl Plant {
         if !(req < 0.0 && (s.ratio > 0.0 || self.past_gearbox())) {
             return;
         }
-        let r = self.body.wheel_radius_m;
         let w_m = self.regen_window_speed(s.w_in, lim.w_p3_now, lim.w_p0_now);
-        let share = self.brakes.regen_fraction(-req / (r * self.body.m_eq_kg), s.v, w_m);
+        let share = self.regen_share(req, s.v, w_m);
         let k0 = if act.coupled { belt * s.ratio } else { 0.0 };
         let mut neg = act.t_p0.min(0.0) * k0 + act.t_p2.min(0.0) * s.ratio;
         if let Some(p) = &self.p3 {

@@ -17,7 +17,6 @@ pub struct Tally {
     /// Steps whose driver request changed sign after a step that had
     /// changed it too (+ − + or − + −): the speed loop oscillating.
     pub request_alternations: u32,
-    pub steps: u32,
     /// Signs of the last two requests (0 before the first).
     req_signs: [i8; 2],
 }
@@ -41,7 +40,6 @@ impl Tally {
             self.request_alternations += 1;
         }
         self.req_signs = [b, s];
-        self.steps += 1;
     }
 
     /// Everything back to zero, keeping the per-phase storage.
