@@ -47,6 +47,7 @@ pub(super) struct Findings {
     pub where_after: Vec<Share>,
     /// Runs left out because the model did not follow them.
     pub excluded: Vec<super::exclude::Excluded>,
+    pub oscillating: Vec<super::oscillation::Oscillating>,
 }
 
 /// The report of a diagnosis.
@@ -69,6 +70,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         battery_balance,
         strategy,
         excluded,
+        oscillating,
         ..
     } = f;
     let kept_uncalibrated = base.kept_uncalibrated;
@@ -155,6 +157,15 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         ),
         _ => verdict,
     };
+    // Fitted on replays that oscillate, every figure above is suspect.
+    let verdict = if oscillating.is_empty() {
+        verdict
+    } else {
+        format!(
+            "caution: the closed loop oscillates at this step on {} of the runs (listed), so what follows judges the oscillation as much as the car; diagnose with a smaller --dt: {verdict}",
+            oscillating.len()
+        )
+    };
     let traces = inp
         .target
         .iter()
@@ -176,6 +187,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         .collect();
     Report {
         vehicle: inp.spec.name.clone(),
+        dt_s: inp.target.first().or(inp.base.first()).map_or(f64::NAN, |r| r.dt_s),
         primary_channel: prim,
         runs: RunSets {
             base: names_of(&inp.base),
@@ -254,6 +266,7 @@ pub(super) fn report(inp: &Input<'_>, cfg: &Config, cat: &[Box<dyn Effect>], f: 
         noise_rel: noise,
         gap_cut_floor: super::gap_cut_floor(cfg, noise, inp.target.len()),
         excluded_runs: excluded,
+        oscillating_runs: oscillating,
         verdict,
         traces,
     }

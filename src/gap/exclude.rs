@@ -8,6 +8,7 @@
 use super::error::GapError;
 use super::follow::{self, Follow};
 use super::import::Run;
+use super::oscillation::{self, Oscillating};
 use super::replay::{RunEffects, Sim};
 use super::{known_fx, replay_all, Config, Input};
 
@@ -43,12 +44,15 @@ pub(super) struct Followed<'a> {
     /// The kept base runs replayed with the vehicle as written (the base
     /// calibration starts from them).
     pub base_sims: Vec<Sim>,
+    /// Kept runs whose replay oscillates at the model step (`oscillation.rs`).
+    pub oscillating: Vec<Oscillating>,
 }
 
 /// `inp` without the runs the model does not follow, and those runs. An
 /// error when every target run, or every base run given, is excluded.
 pub(super) fn unfollowed<'a>(inp: &Input<'a>, cfg: &Config) -> Result<Followed<'a>, GapError> {
     let mut excluded = Vec::new();
+    let mut oscillating = Vec::new();
     let mut keep = |runs: &[Run], set: &'static str| -> Result<(Vec<Run>, Vec<Sim>), GapError> {
         let sims = replay_all(inp, runs, &known_fx(runs, &RunEffects::default(), cfg))?;
         let mut kept = Vec::with_capacity(runs.len());
@@ -74,6 +78,7 @@ pub(super) fn unfollowed<'a>(inp: &Input<'a>, cfg: &Config) -> Result<Followed<'
                 runs: lines.join("; "),
             });
         }
+        oscillating.extend(oscillation::listed(&kept, &kept_sims, set));
         Ok((kept, kept_sims))
     };
     let (base, base_sims) = keep(&inp.base, "base")?;
@@ -89,5 +94,6 @@ pub(super) fn unfollowed<'a>(inp: &Input<'a>, cfg: &Config) -> Result<Followed<'
         },
         excluded,
         base_sims,
+        oscillating,
     })
 }

@@ -26,6 +26,7 @@ pub mod forecast;
 mod holdout;
 pub mod html;
 pub mod joint;
+pub mod oscillation;
 mod refine;
 pub mod replay;
 pub mod report;
@@ -240,6 +241,7 @@ pub fn diagnose_with(
         input: followed,
         excluded,
         base_sims,
+        oscillating,
     } = exclude::unfollowed(inp, cfg)?;
     let inp = &followed;
     let cat = effects::catalogue();
@@ -363,6 +365,7 @@ pub fn diagnose_with(
         battery_balance,
         strategy,
         excluded,
+        oscillating,
     };
     Ok(assemble::report(inp, cfg, &cat, found))
 }

@@ -84,6 +84,11 @@ pub struct Sim {
     /// How the fuel and CO2 rates were brought to the car's battery balance
     /// (a hybrid replayed with its strategy's own decisions; `None` else).
     pub equivalence: Option<super::balance::Equivalence>,
+    /// Share of the steps whose driver request flipped sign right after a
+    /// flip (`crate::sim::Summary::request_alternation_share`): above
+    /// `crate::sim::checks::MAX_REQUEST_ALTERNATION` the closed loop
+    /// oscillates at this step.
+    pub request_alternation_share: f64,
 }
 
 impl Sim {
@@ -333,6 +338,7 @@ pub fn replay(
         soc_display_range: plant.battery.as_ref().map(|b| b.disp_full - b.disp_zero).unwrap_or(1.0),
         measured_split: split,
         equivalence,
+        request_alternation_share: r.summary.request_alternation_share,
     })
 }
 

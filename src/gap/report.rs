@@ -181,6 +181,8 @@ pub struct TracePlot {
 #[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct Report {
     pub vehicle: String,
+    /// The model step the runs were imported and replayed at, s.
+    pub dt_s: f64,
     pub primary_channel: String,
     pub runs: RunSets,
     pub import: Vec<ImportInfo>,
@@ -219,6 +221,9 @@ pub struct Report {
     pub gap_cut_floor: f64,
     /// Runs left out of fitting and scoring: the model did not follow them.
     pub excluded_runs: Vec<super::exclude::Excluded>,
+    /// Runs whose replay with the vehicle as written oscillates at the model
+    /// step (kept, but their figures are the oscillation's; `oscillation.rs`).
+    pub oscillating_runs: Vec<super::oscillation::Oscillating>,
     pub verdict: String,
     #[serde(skip)]
     pub traces: Vec<TracePlot>,
@@ -234,8 +239,8 @@ impl Report {
         let pct = |x: f64| x * 100.0;
         let _ = writeln!(
             s,
-            "emsc gap  vehicle {}  primary channel {}",
-            self.vehicle, self.primary_channel
+            "emsc gap  vehicle {}  primary channel {}  step {} s",
+            self.vehicle, self.primary_channel, self.dt_s
         );
         let _ = writeln!(
             s,
@@ -326,6 +331,15 @@ impl Report {
             let _ = writeln!(s, "\nruns left out of fitting and scoring:");
             for e in &self.excluded_runs {
                 let _ = writeln!(s, "  {}", e.why());
+            }
+        }
+        if !self.oscillating_runs.is_empty() {
+            let _ = writeln!(
+                s,
+                "\nruns whose closed loop oscillates at this step (their energies are the oscillation's, not the car's; diagnose with a smaller --dt):"
+            );
+            for o in &self.oscillating_runs {
+                let _ = writeln!(s, "  {}", o.why());
             }
         }
         // Each once: the windows of one file share its warnings.

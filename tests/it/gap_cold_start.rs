@@ -27,7 +27,7 @@ fn anl_camry_cold_ftp_against_hot_udds() {
         target,
         holdout: vec![],
     };
-    let r = diagnose(&input, &Config::default()).unwrap();
+    let r = sound(diagnose(&input, &Config::default()).unwrap());
     assert_base_fit_physical(&r);
     println!("{}", r.to_text());
     assert_eq!(r.primary_channel, "fuel_rate");
@@ -78,14 +78,18 @@ fn anl_camry_cold_ftp_against_hot_udds() {
         "{:?}",
         r.selected
     );
-    assert!(cs.cv_gain > 0.1, "{cs:?}");
+    // It removes 40 % of the held-out residual on 60 s windows (51 % at 0.1 s).
+    assert!(cs.cv_gain > 0.3, "{cs:?}");
     assert!((0.05..1.0).contains(&cs.params[0].1), "{:?}", cs.params);
     // How much: the held-out FTP fuel gap, each 60 s block replayed with the
-    // c fitted on the other blocks only, shrinks 4.6 % → 2.4 %. (Replaying
-    // every block with the mean of the two block fits, i.e. close to the
-    // all-data fit, gave 0.4 %: the lower bound fails if that leak returns.)
+    // c fitted on the other blocks only, shrinks 2.7 % → 2.0 % (5.8 → 4.3 %
+    // at 0.1 s). What is left is mostly the warm part, where the model burns
+    // 14 g more than the car: no cold effect can remove that. (At 0.5 s,
+    // where this replay oscillates, it read 4.6 → 2.4 %. Replaying every
+    // block with the mean of the two block fits, i.e. close to the all-data
+    // fit, gave 0.4 % there: the lower bound fails if that leak returns.)
     let (before, after) = target_gap(&r);
-    assert!(after <= 0.6 * before, "{before} -> {after}");
+    assert!(after <= 0.8 * before, "{before} -> {after}");
     assert!(
         after > 0.3 * before,
         "held-out figure as good as in-sample: {before} -> {after}"
@@ -116,7 +120,7 @@ fn co2mpas_hybrid_cold_wltc() {
         measured_split: true,
         ..Config::default()
     };
-    let r = diagnose(&input, &cfg).unwrap();
+    let r = sound(diagnose(&input, &cfg).unwrap());
     assert_base_fit_physical(&r);
     // The measured split imposes the car's engine state: no decision channel.
     assert!(r.decisions.is_none());

@@ -88,7 +88,7 @@ fn key_off_window_switches_the_engine_off() {
     let m = map("anl_camry");
     let run = runs("anl_camry", &m, |f| f.starts_with("61811011")).remove(0);
     let s = replay(&spec, &run, &make, &RunEffects::default()).unwrap();
-    let k = |t: f64| (t / DT) as usize;
+    let k = |t: f64| (t / run.dt_s) as usize;
     let fuel = &s.ch[&Channel::FuelRate];
     assert!(fuel[k(1380.0)..k(1970.0)].iter().all(|f| *f == 0.0));
     assert!(s.engine_on[k(1380.0)..k(1970.0)].iter().all(|x| *x == 0.0));

@@ -19,7 +19,7 @@ fn jlu_road_gap_is_found_and_shrinks_on_held_out_trips() {
         target: target.into_iter().map(|x| x.1).collect(),
         holdout: holdout.into_iter().map(|x| x.1).collect(),
     };
-    let r = diagnose(&input, &Config::default()).unwrap();
+    let r = sound(diagnose(&input, &Config::default()).unwrap());
     assert_base_fit_physical(&r);
     // 40 lab tests determine the base load: its standard error is well below its value.
     let aux = r
@@ -124,7 +124,7 @@ fn negative_control_lab_split_names_nothing() {
         target: target.into_iter().map(|x| x.1).collect(),
         holdout: vec![],
     };
-    let r = diagnose(&input, &Config::default()).unwrap();
+    let r = sound(diagnose(&input, &Config::default()).unwrap());
     assert_base_fit_physical(&r);
     println!("{}", r.to_text());
     println!(
@@ -150,7 +150,7 @@ fn with_one_base_run_the_noise_is_not_estimated_and_no_statistic_is_a_placeholde
         target: target.into_iter().take(4).collect(),
         holdout: vec![],
     };
-    let r = diagnose(&input, &Config::default()).unwrap();
+    let r = sound(diagnose(&input, &Config::default()).unwrap());
     assert_base_fit_physical(&r);
     println!("{}", r.verdict);
     assert!(r.noise_rel.is_none(), "{:?}", r.noise_rel);
@@ -206,7 +206,7 @@ fn the_forecast_uses_nothing_of_the_holdout_runs_energy() {
             effects: vec![EffectId::Grade, EffectId::AuxLoad],
             ..Config::default()
         };
-        diagnose(&input, &cfg).unwrap()
+        sound(diagnose(&input, &cfg).unwrap())
     };
     let (a, b) = (diagnose_with(holdout), diagnose_with(changed));
     assert_eq!(a.selected, b.selected);
@@ -263,7 +263,7 @@ fn an_effect_that_widens_the_gap_in_closed_loop_is_not_kept() {
             target: target.clone(),
             holdout: vec![],
         };
-        diagnose(&input, &Config { effects, ..cfg.clone() }).unwrap()
+        sound(diagnose(&input, &Config { effects, ..cfg.clone() }).unwrap())
     };
     // Everything may be named: nothing kept widens the held-out gap.
     let r = diagnose_with(Config::default().effects);

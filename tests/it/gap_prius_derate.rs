@@ -35,7 +35,7 @@ fn gap(base: &[u32], target: &[u32]) -> emsc::gap::report::Report {
         target: segments(target),
         holdout: vec![],
     };
-    diagnose(&input, &Config::default()).unwrap()
+    sound(diagnose(&input, &Config::default()).unwrap())
 }
 
 #[test]

@@ -1,10 +1,13 @@
 //! The `strategy` effect paired with a physical one (`src/gap/joint.rs`):
 //! the car (synthetic) has both a strategy calibrated unlike the file's and
-//! an electrical load the model lacks. The load is found first; the
-//! strategy's part is identified on either half of the blocks; paired with
-//! the identified strategy the load is found again, and the strategy is
-//! named only by the selection's rule (here it is not: the pair removes
-//! less than the load alone, `docs/gap.md`).
+//! an electrical load the model lacks. The load alone is selected first,
+//! but it overstates the load: it also stands for the energy the car's
+//! strategy spends unlike the file's. The strategy's part is identified on
+//! either half of the blocks, and paired with it the load is found at its
+//! true size; the pair scores best, so the strategy is named together with
+//! the load (`docs/gap.md`). Replayed at 0.2 s, the step `emsc gap` chooses:
+//! at 0.5 s V3's closed loop oscillates and the pair was not named.
+use crate::gap_support::{sound, step_for};
 use crate::identify_truth::*;
 use emsc::diag::SourceFile;
 use emsc::gap::{diagnose_with, Config, Input};
@@ -27,17 +30,19 @@ fn heavier_aux() -> Vehicle {
 #[test]
 fn a_missing_load_is_found_with_the_strategy_competing_and_paired() {
     let truth = truth();
+    // The step `emsc gap` would choose: at 0.5 s V3's replays oscillate.
+    let dt = step_for(V3);
     let target: Vec<_> = FIT
         .iter()
         .enumerate()
-        .map(|(i, s)| measured_with(heavier_aux(), &truth, s, 41 + i as u64))
+        .map(|(i, s)| measured_with_at(heavier_aux(), &truth, s, 41 + i as u64, dt))
         .collect();
     let base: Vec<_> = HOLDOUT
         .iter()
         .enumerate()
-        .map(|(i, s)| measured(&truth, s, 141 + i as u64))
+        .map(|(i, s)| measured_with_at(vehicle_of(V3), &truth, s, 141 + i as u64, dt))
         .collect();
-    let s = setup(&marked(), DT_FIT, 50.0);
+    let s = setup(&marked(), dt, 50.0);
     let spec = s.vehicle.spec.clone();
     let chunk = s.compiled.chunk.clone();
     let make = move || -> Box<dyn Controller> { Box::new(emsc::vm::Vm::new(chunk.clone()).unwrap()) };
@@ -48,7 +53,7 @@ fn a_missing_load_is_found_with_the_strategy_competing_and_paired() {
         target,
         holdout: vec![],
     };
-    let r = diagnose_with(&input, &Config::default(), Some(&s)).unwrap();
+    let r = sound(diagnose_with(&input, &Config::default(), Some(&s)).unwrap());
     let st = r.strategy.as_ref().expect("the marked V3 strategy has free values");
     for j in &st.joint {
         println!(
@@ -90,9 +95,22 @@ fn a_missing_load_is_found_with_the_strategy_competing_and_paired() {
         .iter()
         .find(|j| j.effect == "aux_load")
         .expect("aux_load is paired");
+    assert!(aux.gain > 0.0, "{aux:?}");
+    // Paired, the load is the car's within 10 % in both folds; alone, the
+    // selected aux_load takes more than that (it stands for the strategy too).
+    for x in [aux.fitted_even[0], aux.fitted_odd[0]] {
+        assert!((x - EXTRA_LOAD_W).abs() <= 0.1 * EXTRA_LOAD_W, "{aux:?}");
+    }
+    let alone = r.effects.iter().find(|e| e.name == "aux_load").unwrap();
+    assert!(alone.params[0].1 > 1.1 * EXTRA_LOAD_W, "{:?}", alone.params);
+    // The pair removes more than either alone: the strategy is named with the load.
+    assert!(st.named, "strategy score {}, pair {}", st.score, aux.score);
+    assert_eq!(st.named_with.as_deref(), Some("aux_load"));
     assert!(
-        aux.gain > 0.0 && aux.fitted_even[0] > 0.0 && aux.fitted_odd[0] > 0.0,
-        "{aux:?}"
+        r.verdict
+            .starts_with("the strategy is named first, together with aux_load"),
+        "{}",
+        r.verdict
     );
     crate::gap_support::assert_strategy_naming_rule(&r);
 }

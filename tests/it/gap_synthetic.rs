@@ -109,22 +109,24 @@ fn column_map(cols: &[&str]) -> columns::ColumnMap {
     columns::parse("synthetic.ron", &s).unwrap()
 }
 
-fn elevation(v: &[f64], amp: f64) -> Vec<f64> {
+fn elevation(v: &[f64], amp: f64, dt: f64) -> Vec<f64> {
     let mut s = 0.0;
     let mut out = Vec::with_capacity(v.len());
     for k in 0..v.len() {
         if k > 0 {
-            s += 0.5 * (v[k] + v[k - 1]) * DT;
+            s += 0.5 * (v[k] + v[k - 1]) * dt;
         }
         out.push(amp * (2.0 * std::f64::consts::PI * s / 2000.0).sin());
     }
     out
 }
 
-/// Simulate one run with its true effects and write it as a measured CSV
-/// (with noise), then import it through `map`.
+/// Simulate one run with its true effects at the model step `dt` and write
+/// it as a measured CSV (with noise), then import it through `map`.
+#[allow(clippy::too_many_arguments)]
 fn synth(
     name: &str,
+    dt: f64,
     rs: &RunSpec,
     spec: &VehicleSpec,
     make: &(dyn Fn() -> Box<dyn Controller> + Sync),
@@ -132,10 +134,10 @@ fn synth(
     map: &columns::ColumnMap,
     seed: u64,
 ) -> Run {
-    let cyc = emsc::cycle::bundled(rs.cycle).unwrap().resample(DT).unwrap();
+    let cyc = emsc::cycle::bundled(rs.cycle).unwrap().resample(dt).unwrap();
     let v = cyc.v_mps.clone();
     let n = v.len();
-    let elev = elevation(&v, rs.hills_m);
+    let elev = elevation(&v, rs.hills_m, dt);
     let konst = |x: f64| vec![x; n];
     let mut ch = BTreeMap::new();
     ch.insert(Channel::Speed, v.clone());
@@ -146,7 +148,7 @@ fn synth(
     ch.insert(Channel::Elevation, elev.clone());
     let seed_run = Run {
         name: name.into(),
-        dt_s: DT,
+        dt_s: dt,
         n,
         channels: ch,
         offset_s: 0.0,
@@ -172,14 +174,14 @@ fn synth(
     }
     csv.push('\n');
     for k in 0..n {
-        write!(csv, "{:.1},{:.3}", k as f64 * DT, v[k] * 3.6).unwrap();
+        write!(csv, "{:.1},{:.3}", k as f64 * dt, v[k] * 3.6).unwrap();
         for ((_, c, _, abs, rel), t) in &logged {
             let x = t[k] + (abs + rel * t[k].abs()) * rng.n();
             write!(csv, ",{:.5}", to_unit(*c, x)).unwrap();
         }
         csv.push('\n');
     }
-    import_text(name, &format!("{name}.csv"), &csv, map, DT).unwrap()
+    import_text(name, &format!("{name}.csv"), &csv, map, dt).unwrap()
 }
 
 struct Case {
@@ -224,6 +226,7 @@ fn run_case(c: &Case) -> (Report, Vec<f64>, Vec<f64>, String) {
             .map(|(i, r)| {
                 synth(
                     &format!("{set}{i:02}_{}", r.cycle),
+                    step_for(c.vehicle),
                     r,
                     &spec,
                     &make,
@@ -241,7 +244,7 @@ fn run_case(c: &Case) -> (Report, Vec<f64>, Vec<f64>, String) {
         target: mk("target", &c.target, 2000),
         holdout: vec![],
     };
-    let r = diagnose(&input, &Config::default()).unwrap();
+    let r = sound(diagnose(&input, &Config::default()).unwrap());
     let e = r.effects.iter().find(|e| e.name == c.effect);
     let (got, want) = match (&c.truth, e) {
         (Truth::Global(t), Some(e)) => (e.params.iter().map(|p| p.1).collect(), t.clone()),

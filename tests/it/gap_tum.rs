@@ -22,7 +22,7 @@ fn tum_winter_load_is_found_and_matches_the_logged_heating() {
         target: target.clone(),
         holdout: holdout.clone(),
     };
-    let r = diagnose(&input, &cfg).unwrap();
+    let r = sound(diagnose(&input, &cfg).unwrap());
     assert_base_fit_physical(&r);
     println!("{}", r.to_text());
     let first = r.selected.first().cloned().unwrap_or_default();
@@ -90,7 +90,7 @@ fn tum_winter_load_is_found_and_matches_the_logged_heating() {
         effects: cfg.effects.clone(),
         ..Config::default()
     };
-    let r2 = diagnose(&input2, &cfg2).unwrap();
+    let r2 = sound(diagnose(&input2, &cfg2).unwrap());
     println!("--- logged heater + A/C as a known input ---\n{}", r2.to_text());
     println!(
         "attribution: the tool's load explains the winter gap {:.1} % -> {:.1} % (holdout); with the logged load as input the gap before effects is {:.1} % (holdout), after {:.1} %",
@@ -109,7 +109,7 @@ fn tum_winter_load_is_found_and_matches_the_logged_heating() {
         target,
         holdout,
     };
-    let r3 = diagnose(&input3, &Config::default()).unwrap();
+    let r3 = sound(diagnose(&input3, &Config::default()).unwrap());
     let bt = r3.effects.iter().find(|e| e.name == "battery_temperature").unwrap();
     println!(
         "--- battery_temperature available --- selected {:?}; battery_temperature: held-out gain {:.2} %, selected {}, params {:?}; holdout gap after {:.2} % (without it {:.2} %)",

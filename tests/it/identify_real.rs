@@ -3,7 +3,7 @@
 //! replay runs through them, the fit never counts their steps), in both
 //! directions; the identified strategy must beat its prior and the depth-4
 //! tree baseline on the held-out phases.
-use crate::gap_support::{map, root};
+use crate::gap_support::{map, root, sound};
 use emsc::diag::SourceFile;
 use emsc::gap::columns::Channel;
 use emsc::gap::import::{import, Run};
@@ -259,9 +259,9 @@ fn gap_decision_channel_on_co2mpas() {
             holdout: vec![],
         };
         let r = if with_strategy {
-            diagnose_with(&input, &Config::default(), Some(&s)).unwrap()
+            sound(diagnose_with(&input, &Config::default(), Some(&s)).unwrap())
         } else {
-            diagnose(&input, &Config::default()).unwrap()
+            sound(diagnose(&input, &Config::default()).unwrap())
         };
         if with_strategy {
             // The strategy effect: identified on the even phases for the odd
@@ -444,7 +444,7 @@ fn battery_balance_accounts_for_the_strategy_share_on_co2mpas() {
             target: vec![warm.clone()],
             holdout: vec![],
         };
-        diagnose(&input, &cfg).unwrap()
+        sound(diagnose(&input, &cfg).unwrap())
     };
     let split = gap(&strategy(), true);
     assert!(split.battery_balance.is_none(), "the split imposes the car's balance");

@@ -291,6 +291,15 @@ fn seed_offset() -> u64 {
 }
 
 fn measured_logging(vehicle: Vehicle, truth: &str, s: &Spec, seed: u64, pedal: bool) -> Run {
+    measured_logging_at(vehicle, truth, s, seed, pedal, DT_FIT)
+}
+
+/// [`measured_with`], imported onto the model step `dt`.
+pub fn measured_with_at(vehicle: Vehicle, truth: &str, s: &Spec, seed: u64, dt: f64) -> Run {
+    measured_logging_at(vehicle, truth, s, seed, false, dt)
+}
+
+fn measured_logging_at(vehicle: Vehicle, truth: &str, s: &Spec, seed: u64, pedal: bool, dt: f64) -> Run {
     let st = setup_with_vehicle(vehicle, truth, DT_TRUTH, s.soc0_pct);
     let cyc = cycle_of(s).resample(DT_TRUTH).unwrap();
     let r = simulate(&st.plant, &cyc, &mut st.controller(), &SimOptions::default());
@@ -339,5 +348,5 @@ fn measured_logging(vehicle: Vehicle, truth: &str, s: &Spec, seed: u64, pedal: b
         MAP.to_string()
     };
     let map = columns::parse("v3_truth.ron", &map_text).unwrap();
-    import_text(s.name, &format!("{}.csv", s.name), &csv, &map, DT_FIT).unwrap()
+    import_text(s.name, &format!("{}.csv", s.name), &csv, &map, dt).unwrap()
 }

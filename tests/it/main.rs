@@ -23,6 +23,7 @@ mod gap_cold_start;
 mod gap_import;
 mod gap_jlu;
 mod gap_prius_derate;
+mod gap_step;
 mod gap_strategy_pair;
 mod gap_synthetic;
 mod gap_tum;

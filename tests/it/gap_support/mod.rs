@@ -9,6 +9,28 @@ use std::path::{Path, PathBuf};
 
 pub const DT: f64 = 0.5;
 
+/// The model step of a bundled vehicle's (or data folder's) gap replays:
+/// the one `emsc gap` chooses for them without `--dt`, the coarsest at which
+/// no replay oscillates (`gap_step.rs`). V3 and the ANL Camry oscillate at
+/// 0.5 s (their strategies' one-step feedback against the driver's gain)
+/// and are sound at 0.2 s; [`sound`] checks every report.
+pub fn step_for(stem: &str) -> f64 {
+    match stem {
+        "v3_p2_phev" | "anl_camry" => 0.2,
+        _ => DT,
+    }
+}
+
+/// `r`, checked for replays that oscillate at its step (none may).
+pub fn sound(r: emsc::gap::report::Report) -> emsc::gap::report::Report {
+    let why: Vec<String> = r.oscillating_runs.iter().map(|o| o.why()).collect();
+    assert!(
+        why.is_empty(),
+        "replayed at a step where the closed loop oscillates: {why:?}"
+    );
+    r
+}
+
 pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
 }
@@ -18,9 +40,10 @@ pub fn spec(stem: &str) -> VehicleSpec {
     emsc::vehicle::parse(&p.display().to_string(), &std::fs::read_to_string(&p).unwrap()).unwrap()
 }
 
-/// The vehicle's strategy compiled to bytecode for the model step `DT` (a factory of VM controllers).
+/// The vehicle's strategy compiled to bytecode for its model step
+/// [`step_for`] (a factory of VM controllers).
 pub fn factory(stem: &str, spec: &VehicleSpec) -> impl Fn() -> Box<dyn Controller> + Sync {
-    factory_dt(stem, spec, DT)
+    factory_dt(stem, spec, step_for(stem))
 }
 
 /// [`factory`] for a model step `dt`, s.
@@ -46,7 +69,8 @@ pub fn map(name: &str) -> ColumnMap {
     columns::parse(name, &std::fs::read_to_string(p).unwrap()).unwrap()
 }
 
-/// Runs of a bundled folder whose file name passes `keep`, sorted.
+/// Runs of a bundled folder whose file name passes `keep`, sorted, at the
+/// folder's step [`step_for`].
 pub fn runs(dir: &str, map: &ColumnMap, keep: impl Fn(&str) -> bool) -> Vec<Run> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(root().join("measured").join(dir))
         .unwrap()
@@ -55,7 +79,8 @@ pub fn runs(dir: &str, map: &ColumnMap, keep: impl Fn(&str) -> bool) -> Vec<Run>
         .collect();
     files.sort();
     use rayon::prelude::*;
-    files.par_iter().map(|f| import::import(f, map, DT).unwrap()).collect()
+    let dt = step_for(dir);
+    files.par_iter().map(|f| import::import(f, map, dt).unwrap()).collect()
 }
 
 /// Model step of the CO2MPAS hybrid's replays (its strategy needs ≤ 0.2 s).
