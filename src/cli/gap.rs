@@ -48,7 +48,8 @@ pub struct GapArgs {
     pub measured_split: bool,
     /// Model step, s (0.001 ..= 1, as for `emsc run`); by default the
     /// largest of 0.5, 0.2, 0.1, … s that gives the strategy's shortest
-    /// timer at least three steps.
+    /// timer at least three steps and at which no run's closed loop
+    /// oscillates (down to 0.1 s).
     #[arg(long, value_name = "S")]
     pub dt: Option<f64>,
     #[arg(long, value_enum, default_value_t = Format::Text)]

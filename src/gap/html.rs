@@ -213,6 +213,17 @@ pub fn page(r: &Report) -> String {
         esc(&r.vehicle)
     );
     let _ = write!(s, "<h1>emsc gap — {}</h1><p>{}</p>", esc(&r.vehicle), esc(&r.verdict));
+    if !r.oscillating_runs.is_empty() {
+        let _ = write!(
+            s,
+            "<p>Runs whose closed loop oscillates at the step of {} s:</p><ul>",
+            r.dt_s
+        );
+        for o in &r.oscillating_runs {
+            let _ = write!(s, "<li>{}</li>", esc(&o.why()));
+        }
+        s += "</ul>";
+    }
     s += "<h2>Traces: measured (black), model before (red) and after (blue) the chosen effects</h2>";
     for t in &r.traces {
         let _ = write!(s, "<h3>{} — {}</h3>", esc(&t.run), esc(&t.channel));
