@@ -101,7 +101,10 @@ fn a_missing_load_is_found_with_the_strategy_competing_and_paired() {
     // 562 / 607, 574 / 607, 530 / 629, 553 / 630 W). Alone, the selected
     // aux_load takes 16-18 % more (695-705 W): it stands for the strategy too.
     let (even, odd) = (aux.fitted_even[0], aux.fitted_odd[0]);
-    assert!((0.5 * (even + odd) - EXTRA_LOAD_W).abs() <= 0.05 * EXTRA_LOAD_W, "{aux:?}");
+    assert!(
+        (0.5 * (even + odd) - EXTRA_LOAD_W).abs() <= 0.05 * EXTRA_LOAD_W,
+        "{aux:?}"
+    );
     for x in [even, odd] {
         assert!((x - EXTRA_LOAD_W).abs() <= 0.15 * EXTRA_LOAD_W, "{aux:?}");
     }
