@@ -129,7 +129,7 @@ pub fn diagnose(r: &GapRequest, warn: Warn) -> miette::Result<Report> {
                 worst.run,
                 worst.request_alternation_share * 100.0
             ));
-            let vehicle = super::files::load(&r.vehicle, &mut |_| {})?;
+            let vehicle = cur.setup.vehicle.clone();
             let opts = crate::setup::SetupOptions {
                 dt_s: finer,
                 ..Default::default()

@@ -10,7 +10,7 @@ use super::error::GapError;
 use super::import::Run;
 use super::replay::{RunEffects, Sim};
 use super::{known_fx, replay_all, Config, Input};
-use crate::sim::checks::MAX_REQUEST_ALTERNATION;
+use crate::sim::checks;
 
 /// A run whose replay with the vehicle as written oscillates.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, schemars::JsonSchema)]
@@ -28,12 +28,11 @@ impl Oscillating {
     /// One line: which run, how much of it alternates, at which step.
     pub fn why(&self) -> String {
         format!(
-            "{} ({}): the driver's request flipped between traction and braking from one step to the next in {:.1} % of the steps at {} s (a sound replay: under 2 %; flagged above {} %)",
+            "{} ({}) at {} s: {}",
             self.run,
             self.set,
-            self.request_alternation_share * 100.0,
             self.dt_s,
-            MAX_REQUEST_ALTERNATION * 100.0
+            checks::alternation_text(self.request_alternation_share)
         )
     }
 }
@@ -42,7 +41,7 @@ impl Oscillating {
 pub(super) fn listed(runs: &[Run], sims: &[Sim], set: &'static str) -> Vec<Oscillating> {
     runs.iter()
         .zip(sims)
-        .filter(|(_, s)| s.request_alternation_share > MAX_REQUEST_ALTERNATION)
+        .filter(|(_, s)| checks::oscillates(s.request_alternation_share))
         .map(|(r, s)| Oscillating {
             run: r.name.clone(),
             set,

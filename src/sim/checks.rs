@@ -18,6 +18,22 @@ pub const MAX_DISTANCE_ERROR_PCT: f64 = 2.0;
 /// against the driver's gain) reaches 6-51 %.
 pub const MAX_REQUEST_ALTERNATION: f64 = 0.05;
 
+/// Whether a run whose driver request alternates in `share` of its steps
+/// oscillates.
+pub fn oscillates(share: f64) -> bool {
+    share > MAX_REQUEST_ALTERNATION
+}
+
+/// What an alternation `share` says, with the bounds it is judged by (the
+/// run's finding and `emsc gap`'s list both use it).
+pub fn alternation_text(share: f64) -> String {
+    format!(
+        "the driver's request flipped between traction and braking from one step to the next in {:.1} % of the steps (a sound run: under 2 %; flagged above {} %)",
+        share * 100.0,
+        MAX_REQUEST_ALTERNATION * 100.0
+    )
+}
+
 /// The outcome of the checks, also written into the JSON summary (`checks`).
 #[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Checks {
@@ -65,12 +81,10 @@ impl Summary {
                 self.max_speed_error_kmh, self.distance_km, self.target_distance_km
             ));
         }
-        let alt = self.request_alternation_share;
-        if alt > MAX_REQUEST_ALTERNATION {
+        if oscillates(self.request_alternation_share) {
             findings.push(format!(
-                "the driver's request flipped between traction and braking from one step to the next in {:.1} % of the steps (a sound run: under 2 %; flagged above {} %): the closed loop oscillates at this step of {} s and its figures are not the vehicle's; run with a smaller --dt (the default 0.1 s)",
-                alt * 100.0,
-                MAX_REQUEST_ALTERNATION * 100.0,
+                "{}: the closed loop oscillates at this step of {} s and its figures are not the vehicle's; run with a smaller --dt (the default 0.1 s)",
+                alternation_text(self.request_alternation_share),
                 self.dt_s
             ));
         }
