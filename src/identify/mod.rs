@@ -45,7 +45,8 @@ pub struct ValueReport {
     /// Ended on a bound of its range (the range may be too narrow).
     pub at_bound: bool,
     /// Decision values: the part of the range that fits as well (within
-    /// 0.1 % of the decisions), the others held; a wide one means the runs
+    /// 0.1 % of the decisions), the values it trades with scanned again
+    /// (a profile, docs/identify.md); a wide one means the runs
     /// do not pin the value. Split values: ± one standard error.
     pub plausible: Option<(f64, f64)>,
     /// Split values: how far the fitting runs disagree on the value, as a

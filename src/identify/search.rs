@@ -20,6 +20,9 @@
 //!    cells moved, for a param its prior. Where the data cannot tell, a
 //!    table keeps its prior's shape instead of where the search wandered.
 //!
+//! Then each decision value's range that fits as well is taken as a
+//! profile ([`profile`]), which the report gives.
+//!
 //! The result is never worse than the prior on the fitting runs: the best
 //! point seen is kept, less what settling may give up (at most
 //! [`SETTLE_COST`]) and what a split step may (it is judged on the split
@@ -241,8 +244,9 @@ pub struct Found {
     /// jackknife; ∞ where not estimated), SI.
     pub run_spread: Vec<f64>,
     /// For each decision value (and split threshold), the range of its
-    /// scan grid, the others held at the result, whose cost stays within
-    /// [`PLATEAU_COST`] of the best: how well the runs pin it. SI.
+    /// scan grid whose cost stays within [`PLATEAU_COST`] of the best, the
+    /// values it trades with scanned again ([`profile`]): how well the runs
+    /// pin it. SI.
     pub plausible: Vec<Option<(f64, f64)>>,
     pub prior: Score,
     pub best: Score,
@@ -729,6 +733,128 @@ fn plausible_ranges(pb: &Problem, x: &[f64], best: &Score, decision: &[usize]) -
         .collect()
 }
 
+/// How many coarse scan steps beyond the one-at-a-time range the profile
+/// tries in turn, each side (doubling: a value traded off far needs few
+/// points to show it).
+const PROFILE_STEPS: [usize; 5] = [1, 2, 4, 8, 16];
+
+/// The plausible range of value `i` as a profile: [`plateau`]'s range,
+/// widened to each point of `i`'s scan grid beyond it at which the other
+/// decision values, scanned again one at a time from the point before,
+/// bring the cost back within [`PLATEAU_COST`] of the best. Two values
+/// that trade off (a hysteresis factor on a threshold table and the
+/// table's cell: the factor up, the cell down, the same stop speed) each
+/// fit as well over the stretch the other can make up for; held at the
+/// result, each looks pinned. Walks outward and stops at the first point
+/// that no longer fits.
+fn profile(pb: &Problem, x: &[f64], best: &Score, i: usize, decision: &[usize], (a, b): (f64, f64)) -> (f64, f64) {
+    let (lo, hi) = pb.span_of(&pb.free[i]);
+    let step = (hi - lo) / (COARSE_POINTS - 1) as f64;
+    if step.is_nan() || step <= 0.0 {
+        return (a, b);
+    }
+    let limit = best.cost() + PLATEAU_COST;
+    let partners: Vec<usize> = decision
+        .iter()
+        .copied()
+        .filter(|&j| j != i && trades_with(pb, i, j))
+        .collect();
+    if partners.is_empty() {
+        return (a, b);
+    }
+    let mut ends = [a, b];
+    for (side, dir) in [(0, -1.0), (1, 1.0)] {
+        let from = ends[side];
+        let mut xp = x.to_vec();
+        for k in PROFILE_STEPS {
+            let v = (from + dir * step * k as f64).clamp(lo, hi);
+            if (v - ends[side]) * dir <= 0.0 {
+                break; // the range already reaches the end of the scan
+            }
+            xp[i] = v;
+            if !refits(pb, &mut xp, &partners, limit) {
+                break;
+            }
+            ends[side] = v;
+        }
+    }
+    (ends[0], ends[1])
+}
+
+/// Whether value `j` is re-scanned in value `i`'s profile. A param (a
+/// factor, a window, a budget) acts on many decisions at once and can make
+/// up for a move of any value; a table cell is made up for by the params
+/// and by its neighbours in its table (one breakpoint away along one
+/// axis), which share the stretch of the input the threshold is
+/// interpolated over. Every cell for every cell would grow with the square
+/// of a table's size (V2's twelve cells: 3.6 times the search's own
+/// evaluations).
+fn trades_with(pb: &Problem, i: usize, j: usize) -> bool {
+    match (pb.free[i].target, pb.free[j].target) {
+        (Target::Param(_), _) | (_, Target::Param(_)) => true,
+        (Target::Cell { table: ti, cell: ci }, Target::Cell { table: tj, cell: cj }) => {
+            if ti != tj {
+                return false;
+            }
+            // Row-major: the last axis runs fastest.
+            let (mut a, mut b, mut apart) = (ci, cj, 0);
+            for axis in pb.program.tables[ti].axes.iter().rev() {
+                let n = axis.points.len().max(1);
+                apart += (a % n).abs_diff(b % n);
+                (a, b) = (a / n, b / n);
+            }
+            apart == 1
+        }
+    }
+}
+
+/// Whether scanning the `partners` one at a time from `x` (each over its
+/// coarse grid, keeping the best point) reaches a cost within `limit`;
+/// stops as soon as it does. `x` ends at the best point found.
+fn refits(pb: &Problem, x: &mut [f64], partners: &[usize], limit: f64) -> bool {
+    let mut best = pb.score(x).cost();
+    if best <= limit {
+        return true;
+    }
+    for &j in partners {
+        let (lo, hi) = pb.span_of(&pb.free[j]);
+        let keep = x[j];
+        let mut arg = keep;
+        for k in 0..COARSE_POINTS {
+            let v = (lo + (hi - lo) * k as f64 / (COARSE_POINTS - 1) as f64).min(hi);
+            if v == keep {
+                continue;
+            }
+            x[j] = v;
+            let c = pb.score(x).cost();
+            if c < best {
+                best = c;
+                arg = v;
+                if c <= limit {
+                    return true;
+                }
+            }
+        }
+        x[j] = arg;
+    }
+    false
+}
+
+/// The one-at-a-time ranges `held` widened as profiles (see [`profile`]):
+/// what the report gives.
+fn profile_ranges(
+    pb: &Problem,
+    x: &[f64],
+    best: &Score,
+    decision: &[usize],
+    held: &[Option<(f64, f64)>],
+) -> Vec<Option<(f64, f64)>> {
+    held.iter()
+        .enumerate()
+        .map(|(i, r)| r.map(|r| profile(pb, x, best, i, decision, r)))
+        .collect()
+}
+
 /// A first guess the search started from (`guess`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Taken {
@@ -872,7 +998,8 @@ pub fn search(pb: &Problem, from_data: bool) -> Found {
         run_spread.fill(f64::INFINITY);
         first_guesses.clear();
     }
-    let plausible = settled.unwrap_or_else(|| plausible_ranges(pb, &x, &best, &decision));
+    let one_at_a_time = settled.unwrap_or_else(|| plausible_ranges(pb, &x, &best, &decision));
+    let plausible = profile_ranges(pb, &x, &best, &decision, &one_at_a_time);
     let evaluations = *pb.evaluations.borrow();
     Found {
         x,

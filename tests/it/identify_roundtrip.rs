@@ -199,14 +199,24 @@ fn v3_round_trip() {
     assert!((e_cd / TRUE_E_CD_KWH - 1.0).abs() <= 0.05, "e_cd_budget {e_cd}");
     let aim = value(r, "soc_cs_aim");
     assert!((aim / TRUE_SOC_AIM_PCT - 1.0).abs() <= 0.05, "soc_cs_aim {aim}");
-    // The threshold speed at 500 N·m is not pinned by these runs, and the
-    // report says so: the truth lies in the range that fits as well.
-    let v500 = r.values.iter().find(|v| v.name == "v_hyb_cs[trq=500]").unwrap();
-    let (a, b) = v500.plausible.unwrap();
-    assert!(
-        a <= 62.0 * V_HYB_SCALE && 62.0 * V_HYB_SCALE <= b,
-        "v_hyb_cs at 500 N·m fits as well in {a}..{b}"
-    );
+    // The hysteresis factor and the threshold speeds are not pinned by
+    // these runs (the factor up and the threshold at light load down stop
+    // the engine at the same speed), and the report says so: the truth
+    // lies in each one's range that fits as well, a profile over the
+    // values each trades with. One at a time, `k_hys` fitted as well only
+    // within 0.60–0.695, which left the truth's 0.8 out.
+    for (name, truth) in [
+        ("k_hys", TRUE_K_HYS),
+        ("v_hyb_cs[trq=0]", V_HYB_PRIOR[0] * V_HYB_SCALE),
+        ("v_hyb_cs[trq=500]", V_HYB_PRIOR[1] * V_HYB_SCALE),
+    ] {
+        let v = r.values.iter().find(|v| v.name == name).unwrap();
+        let (a, b) = v.plausible.unwrap();
+        assert!(
+            a <= truth && truth <= b,
+            "{name} fits as well in {a}..{b}, the truth's {truth} outside"
+        );
+    }
     // The LPS cells fitted by least squares: the report's uncertainty covers
     // the truth. The residual is not noise but the open-loop
     // reconstruction's misfit, which shows as the fitting runs disagreeing
