@@ -103,6 +103,7 @@ mod tests {
             role,
             at_bound: false,
             plausible: None,
+            trades_with: Vec::new(),
             run_spread: None,
         }
     }

@@ -49,6 +49,10 @@ pub struct ValueReport {
     /// (a profile, docs/identify.md); a wide one means the runs
     /// do not pin the value. Split values: ± one standard error.
     pub plausible: Option<(f64, f64)>,
+    /// Decision values: the values that moved to make up for this one where
+    /// the profile widened its `plausible` range beyond what fits with the
+    /// others held (e.g. a hysteresis factor and the threshold it scales).
+    pub trades_with: Vec<String>,
     /// Split values: how far the fitting runs disagree on the value, as a
     /// leave-one-run-out jackknife (four blocks of time with fewer than
     /// three runs; cross-fitted within the fitting data, in the value's
@@ -414,6 +418,7 @@ pub fn identify(input: &Input) -> Result<Identified, IdentifyError> {
                     (Role::Split, None, se) if se.is_finite() => Some((f.shown(x - se), f.shown(x + se))),
                     _ => None,
                 },
+                trades_with: found.trades_with[k].iter().map(|&j| free[j].name.clone()).collect(),
                 run_spread: match (role, found.run_spread[k]) {
                     (Role::Split, d) if d.is_finite() => Some(f.shown(x + d) - f.shown(x)),
                     _ => None,

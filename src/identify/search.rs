@@ -248,6 +248,10 @@ pub struct Found {
     /// values it trades with scanned again ([`profile`]): how well the runs
     /// pin it. SI.
     pub plausible: Vec<Option<(f64, f64)>>,
+    /// For each value, the values that moved to make up for it at the
+    /// widened ends of its `plausible` range (indices; empty where the
+    /// profile did not widen it).
+    pub trades_with: Vec<Vec<usize>>,
     pub prior: Score,
     pub best: Score,
     pub evaluations: usize,
@@ -747,11 +751,15 @@ const PROFILE_STEPS: [usize; 5] = [1, 2, 4, 8, 16];
 /// fit as well over the stretch the other can make up for; held at the
 /// result, each looks pinned. Walks outward and stops at the first point
 /// that no longer fits.
-fn profile(pb: &Problem, x: &[f64], best: &Score, i: usize, decision: &[usize], (a, b): (f64, f64)) -> (f64, f64) {
+fn profile(pb: &Problem, x: &[f64], best: &Score, i: usize, decision: &[usize], (a, b): (f64, f64)) -> Profile {
     let (lo, hi) = pb.span_of(&pb.free[i]);
     let step = (hi - lo) / (COARSE_POINTS - 1) as f64;
+    let held = Profile {
+        range: (a, b),
+        with: Vec::new(),
+    };
     if step.is_nan() || step <= 0.0 {
-        return (a, b);
+        return held;
     }
     let limit = best.cost() + PLATEAU_COST;
     let partners: Vec<usize> = decision
@@ -760,9 +768,10 @@ fn profile(pb: &Problem, x: &[f64], best: &Score, i: usize, decision: &[usize], 
         .filter(|&j| j != i && trades_with(pb, i, j))
         .collect();
     if partners.is_empty() {
-        return (a, b);
+        return held;
     }
     let mut ends = [a, b];
+    let mut with = Vec::new();
     for (side, dir) in [(0, -1.0), (1, 1.0)] {
         let from = ends[side];
         let mut xp = x.to_vec();
@@ -776,9 +785,23 @@ fn profile(pb: &Problem, x: &[f64], best: &Score, i: usize, decision: &[usize], 
                 break;
             }
             ends[side] = v;
+            with.extend(partners.iter().copied().filter(|&j| xp[j] != x[j]));
         }
     }
-    (ends[0], ends[1])
+    with.sort_unstable();
+    with.dedup();
+    Profile {
+        range: (ends[0], ends[1]),
+        with,
+    }
+}
+
+/// A value's range that fits as well, as a profile, and the values that
+/// moved to make up for it there (free value indices).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Profile {
+    pub range: (f64, f64),
+    pub with: Vec<usize>,
 }
 
 /// Whether value `j` is re-scanned in value `i`'s profile. A param (a
@@ -842,13 +865,13 @@ fn refits(pb: &Problem, x: &mut [f64], partners: &[usize], limit: f64) -> bool {
 
 /// The one-at-a-time ranges `held` widened as profiles (see [`profile`]):
 /// what the report gives.
-fn profile_ranges(
+fn profiles(
     pb: &Problem,
     x: &[f64],
     best: &Score,
     decision: &[usize],
     held: &[Option<(f64, f64)>],
-) -> Vec<Option<(f64, f64)>> {
+) -> Vec<Option<Profile>> {
     held.iter()
         .enumerate()
         .map(|(i, r)| r.map(|r| profile(pb, x, best, i, decision, r)))
@@ -999,7 +1022,12 @@ pub fn search(pb: &Problem, from_data: bool) -> Found {
         first_guesses.clear();
     }
     let one_at_a_time = settled.unwrap_or_else(|| plausible_ranges(pb, &x, &best, &decision));
-    let plausible = profile_ranges(pb, &x, &best, &decision, &one_at_a_time);
+    let profiles = profiles(pb, &x, &best, &decision, &one_at_a_time);
+    let plausible = profiles.iter().map(|p| p.as_ref().map(|p| p.range)).collect();
+    let trades_with = profiles
+        .into_iter()
+        .map(|p| p.map(|p| p.with).unwrap_or_default())
+        .collect();
     let evaluations = *pb.evaluations.borrow();
     Found {
         x,
@@ -1007,6 +1035,7 @@ pub fn search(pb: &Problem, from_data: bool) -> Found {
         std_error,
         run_spread,
         plausible,
+        trades_with,
         prior,
         best,
         evaluations,

@@ -217,6 +217,13 @@ fn v3_round_trip() {
             "{name} fits as well in {a}..{b}, the truth's {truth} outside"
         );
     }
+    // And it names the trade: the factor's range is made up for by the
+    // threshold at light load, and the other way round.
+    let trades = |name: &str| r.values.iter().find(|v| v.name == name).unwrap().trades_with.clone();
+    eprintln!("k_hys trades with {:?}", trades("k_hys"));
+    eprintln!("v_hyb_cs[trq=0] trades with {:?}", trades("v_hyb_cs[trq=0]"));
+    assert!(trades("k_hys").contains(&"v_hyb_cs[trq=0]".to_string()));
+    assert!(trades("v_hyb_cs[trq=0]").contains(&"k_hys".to_string()));
     // The LPS cells fitted by least squares: the report's uncertainty covers
     // the truth. The residual is not noise but the open-loop
     // reconstruction's misfit, which shows as the fitting runs disagreeing
