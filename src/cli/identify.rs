@@ -123,16 +123,11 @@ fn text(r: &Report) -> String {
         };
         let plausible = match (v.std_error(), v.plausible) {
             (Some(se), _) => format!("  ± {} (one standard error)", identify::emit::short(se)),
-            (None, Some((a, b))) if v.trades_with.is_empty() => format!(
-                "  fits as well: {}..{}",
-                identify::emit::short(a),
-                identify::emit::short(b)
-            ),
             (None, Some((a, b))) => format!(
-                "  fits as well: {}..{} (trading with {})",
+                "  fits as well: {}..{}{}",
                 identify::emit::short(a),
                 identify::emit::short(b),
-                v.trades_with.join(", ")
+                identify::trading(&v.trades_with)
             ),
             (None, None) => String::new(),
         };

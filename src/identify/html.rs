@@ -411,13 +411,11 @@ pub fn page(r: &Report, p: &Pictures) -> String {
             super::emit::short(v.fitted),
             match (v.std_error(), v.plausible) {
                 (Some(se), _) => format!("± {}", super::emit::short(se)),
-                (None, Some((a, b))) if v.trades_with.is_empty() =>
-                    format!("{}…{}", super::emit::short(a), super::emit::short(b)),
                 (None, Some((a, b))) => format!(
-                    "{}…{} (trading with {})",
+                    "{}…{}{}",
                     super::emit::short(a),
                     super::emit::short(b),
-                    esc(&v.trades_with.join(", "))
+                    esc(&super::trading(&v.trades_with))
                 ),
                 (None, None) => String::new(),
             } + &v

@@ -62,6 +62,15 @@ pub struct ValueReport {
     pub run_spread: Option<f64>,
 }
 
+/// " (trading with a, b)" after a range that fits as well, or nothing.
+pub fn trading(with: &[String]) -> String {
+    if with.is_empty() {
+        String::new()
+    } else {
+        format!(" (trading with {})", with.join(", "))
+    }
+}
+
 impl ValueReport {
     /// A split value's standard error (half its `plausible` range), in its unit.
     pub fn std_error(&self) -> Option<f64> {

@@ -318,12 +318,17 @@ fn stepwise(pb: &Problem, x0: &[f64], p0: &[f64], i: usize, d: f64, lo: f64, hi:
     moved > 0 && 2 * halved < moved
 }
 
+/// Point `k` of `n` equally spaced over `[lo, hi]` (the scans' grids).
+fn grid_point(lo: f64, hi: f64, k: usize, n: usize) -> f64 {
+    (lo + (hi - lo) * k as f64 / (n - 1) as f64).min(hi)
+}
+
 /// One coordinate scan of value `i` over `[lo, hi]` with `n` points.
 fn scan(pb: &Problem, x: &mut [f64], best: &mut Score, i: usize, lo: f64, hi: f64, n: usize) {
     let x_keep = x[i];
     let mut arg = x_keep;
     for k in 0..n {
-        let v = (lo + (hi - lo) * k as f64 / (n - 1) as f64).min(hi);
+        let v = grid_point(lo, hi, k, n);
         x[i] = v;
         let s = pb.score(x);
         // Ties go to the point nearer the prior (no drift on a plateau).
@@ -652,7 +657,7 @@ fn plateau(pb: &Problem, x: &[f64], best: &Score, i: usize) -> (f64, f64) {
     let mut xi = x.to_vec();
     let (mut a, mut b) = (x[i], x[i]);
     for k in 0..COARSE_POINTS {
-        let v = (lo + (hi - lo) * k as f64 / (COARSE_POINTS - 1) as f64).min(hi);
+        let v = grid_point(lo, hi, k, COARSE_POINTS);
         xi[i] = v;
         if pb.score(&xi).cost() <= best.cost() + PLATEAU_COST {
             a = a.min(v);
@@ -798,10 +803,10 @@ fn profile(pb: &Problem, x: &[f64], best: &Score, i: usize, decision: &[usize], 
 
 /// A value's range that fits as well, as a profile, and the values that
 /// moved to make up for it there (free value indices).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Profile {
-    pub range: (f64, f64),
-    pub with: Vec<usize>,
+#[derive(Clone, Debug)]
+struct Profile {
+    range: (f64, f64),
+    with: Vec<usize>,
 }
 
 /// Whether value `j` is re-scanned in value `i`'s profile. A param (a
@@ -844,7 +849,7 @@ fn refits(pb: &Problem, x: &mut [f64], partners: &[usize], limit: f64) -> bool {
         let keep = x[j];
         let mut arg = keep;
         for k in 0..COARSE_POINTS {
-            let v = (lo + (hi - lo) * k as f64 / (COARSE_POINTS - 1) as f64).min(hi);
+            let v = grid_point(lo, hi, k, COARSE_POINTS);
             if v == keep {
                 continue;
             }
