@@ -2,7 +2,8 @@
 //! double WLTC, the others NEDC and two Artemis cycles) replayed at 0.5 s,
 //! the whole search from the shipped calibration to the identified one, on
 //! one thread (the search is sequential). The target: < 30 s.
-//! Beside it, the far prior of the round trip with `--first-guesses`.
+//! Beside it, the far prior of the round trip. Both start from first
+//! guesses, as `emsc identify` does by default.
 use criterion::{criterion_group, criterion_main, Criterion};
 
 #[path = "../tests/it/identify_truth.rs"]
@@ -19,8 +20,8 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("identify");
     g.sample_size(10);
     for (name, strategy, first_guesses) in [
-        ("v3_four_runs", marked(), false),
-        ("v3_four_runs_far_prior_first_guesses", far_marked(), true),
+        ("v3_four_runs", marked(), true),
+        ("v3_four_runs_far_prior", far_marked(), true),
     ] {
         let st = setup(&strategy, DT_FIT, 50.0);
         g.bench_function(name, |b| {

@@ -302,11 +302,11 @@ def identify(
     holdout: Union[PathLike, Sequence[PathLike]] = (),
     held_out_windows: Sequence[str] = (),
     dt: Optional[float] = None,
-    first_guesses: bool = False,
+    first_guesses: bool = True,
 ) -> Dict[str, Any]:
     """``emsc identify``: ``{"report": …, "strategy": text}``, the report as ``--format json``
     prints it and the identified strategy's text (what ``--emit`` writes).
-    ``first_guesses=True`` is ``--first-guesses``."""
+    ``first_guesses=False`` is ``--from-prior``."""
     report, text, warns = _native.identify(
         os.fspath(strategy),
         os.fspath(vehicle),

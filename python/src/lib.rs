@@ -371,7 +371,7 @@ fn gap(
 
 /// `emsc identify`: the report (`--format json`) and the identified strategy's text.
 #[pyfunction]
-#[pyo3(signature = (strategy, vehicle, columns, runs, *, holdout=Vec::new(), held_out_windows=Vec::new(), dt=None, first_guesses=false))]
+#[pyo3(signature = (strategy, vehicle, columns, runs, *, holdout=Vec::new(), held_out_windows=Vec::new(), dt=None, first_guesses=true))]
 #[allow(clippy::too_many_arguments)]
 fn identify(
     py: Python<'_>,

@@ -168,11 +168,11 @@ def test_identify_equals_the_cli(emsc_bin, tmp_path):
              columns="measured/co2mpas_hev.ron", runs="measured/co2mpas_hev/hev_p0p2_gasoline_WLTP-H.csv.gz")
     with pytest.warns(emsc.EmscWarning, match="--dt not given"):
         got = emsc.identify(a["strategy"], a["vehicle"], a["columns"], a["runs"],
-                            held_out_windows=["589:1022", "1477:"])
+                            held_out_windows=["589:1022", "1477:"], first_guesses=False)
     emitted = tmp_path / "identified.ems"
     cli = cli_json(emsc_bin, "identify", "--strategy", a["strategy"], "--vehicle", a["vehicle"],
                    "--columns", a["columns"], "--runs", a["runs"], "--held-out-windows", "589:1022", "1477:",
-                   "--emit", str(emitted))
+                   "--emit", str(emitted), "--from-prior")
     assert got["report"] == cli
     assert got["strategy"] == emitted.read_text()
     # Fitted on two phases, judged on the two held out: the identified rule
@@ -183,14 +183,14 @@ def test_identify_equals_the_cli(emsc_bin, tmp_path):
     assert got["report"]["first_guesses"] == []
 
 
-def test_identify_from_first_guesses_equals_the_cli(emsc_bin):
+def test_identify_from_first_guesses_by_default_equals_the_cli(emsc_bin):
     a = dict(strategy="strategies/co2mpas_hev.ems", vehicle="vehicles/co2mpas_hev.ron",
              columns="measured/co2mpas_hev.ron", runs="measured/co2mpas_hev/hev_p0p2_gasoline_WLTP-H.csv.gz")
     got = emsc.identify(a["strategy"], a["vehicle"], a["columns"], a["runs"], dt=0.5,
-                        held_out_windows=["589:1022", "1477:"], first_guesses=True)
+                        held_out_windows=["589:1022", "1477:"])
     cli = cli_json(emsc_bin, "identify", "--strategy", a["strategy"], "--vehicle", a["vehicle"],
                    "--columns", a["columns"], "--runs", a["runs"], "--held-out-windows", "589:1022", "1477:",
-                   "--dt", "0.5", "--first-guesses")
+                   "--dt", "0.5")
     assert got["report"] == cli
     # The search started from numbers read off the fitting phases, each
     # named with where it comes from and set within the value's range.

@@ -18,7 +18,8 @@ pub struct IdentifyRequest {
     pub held_out_windows: Vec<String>,
     /// `None`: the step that suits the strategy's timers.
     pub dt: Option<f64>,
-    /// `--first-guesses`: start from values read off the runs (docs/identify.md).
+    /// Start from first guesses read off the runs (the default; `--from-prior`
+    /// turns it off; docs/identify.md).
     pub first_guesses: bool,
 }
 

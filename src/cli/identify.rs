@@ -41,12 +41,12 @@ pub struct IdentifyArgs {
     /// Only replay the strategy as it is and report the agreement.
     #[arg(long)]
     pub replay_only: bool,
-    /// Start the search from values read off the runs (the speeds at the
-    /// car's engine starts and stops, the SOC it holds, …) where they fit
-    /// better than the strategy's own: for a strategy adapted from another
-    /// vehicle. On a prior already near the car it can overfit.
+    /// Start the search from the strategy's own values alone. By default it
+    /// first takes values read off the runs (the speeds at the car's engine
+    /// starts and stops, the SOC it holds, …) where they fit better than the
+    /// strategy's own (docs/identify.md, "First guesses").
     #[arg(long)]
-    pub first_guesses: bool,
+    pub from_prior: bool,
     /// Step of the replay, s (the logs are resampled to it); by default the
     /// largest of 0.5, 0.2, 0.1, … s that gives the strategy's shortest
     /// timer at least three steps.
@@ -237,7 +237,7 @@ fn run(a: IdentifyArgs) -> miette::Result<()> {
         holdout: a.holdout,
         held_out_windows: a.held_out_windows,
         dt: a.dt,
-        first_guesses: a.first_guesses,
+        first_guesses: !a.from_prior,
     };
     let warn = &mut |w: &str| eprint!("{w}");
     if a.replay_only {

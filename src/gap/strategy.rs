@@ -126,7 +126,8 @@ pub(super) fn evaluate(
             holdout: &[],
             held_windows: &[],
             held_steps: &held,
-            first_guesses: false,
+            // As `emsc identify` does by default.
+            first_guesses: true,
         })
     };
     // A target with a single block (or too short) leaves one parity

@@ -259,6 +259,9 @@ pub fn prepare(run: &Run, plant: &Plant, read: &[usize]) -> Result<LogRun, Ident
             g[k].round().clamp(0.0, gb.n_gears() as f64) as u8
         } else {
             gb.select(&mut gst, w_w, vk, pedal, trq_req, kickdown, 0, dt);
+            // The plant counts the shift timer down each step; without it
+            // a shift in progress never ends and no new one is made.
+            gb.take_shift_factor(&mut gst, dt);
             if engine_on[k] && vk > 2.0 {
                 let matched = (1..=gb.n_gears())
                     .map(|g| (g, (gb.ratio_total(g) * w_w / n_eng[k] - 1.0).abs()))

@@ -163,8 +163,8 @@ pub struct Input<'a> {
     pub held_steps: &'a [Vec<bool>],
     /// Start the search from first guesses read off the fitting runs
     /// where they fit better than the prior (`guess`), instead of from the
-    /// prior alone: for a prior far from the car (a strategy adapted from
-    /// another vehicle). docs/identify.md says what it gives and costs.
+    /// prior alone (the CLI's default; `--from-prior` is `false`).
+    /// docs/identify.md says what it gives and costs.
     pub first_guesses: bool,
 }
 

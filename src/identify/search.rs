@@ -19,6 +19,9 @@
 //!    anchor: for a table cell the prior scaled by how the table's pinned
 //!    cells moved, for a param its prior. Where the data cannot tell, a
 //!    table keeps its prior's shape instead of where the search wandered.
+//!    A pinned value goes to the middle of its narrow stretch that fits as
+//!    well ([`fine_plateau`]): the searches stop at whichever end they
+//!    reach first, and the middle is the point furthest from either end.
 //!
 //! Then each decision value's range that fits as well is taken as a
 //! profile ([`profile`]), which the report gives.
@@ -709,7 +712,8 @@ fn anchors(pb: &Problem, x: &[f64], plausible: &[Option<(f64, f64)>]) -> Vec<f64
 }
 
 /// Settling (step 5 of the module's list): each unpinned decision value in
-/// turn goes to its anchor clamped into its plausible range, kept when the
+/// turn goes to its anchor clamped into its plausible range, each pinned one
+/// to the middle of its fine plateau, kept when the
 /// cost stays within [`SETTLE_COST`] of the search's best. Returns the
 /// plausible ranges at `x` when nothing moved (they are then still valid).
 fn settle(pb: &Problem, x: &mut [f64], best: &mut Score, decision: &[usize]) -> Option<Vec<Option<(f64, f64)>>> {
@@ -719,7 +723,14 @@ fn settle(pb: &Problem, x: &mut [f64], best: &mut Score, decision: &[usize]) -> 
     let mut moved = false;
     for &i in decision {
         let Some((a, b)) = plausible[i] else { continue };
-        let to = anchor[i].clamp(a, b);
+        let (lo, hi) = pb.span_of(&pb.free[i]);
+        let pinned = (b - a) <= PINNED_SHARE * (hi - lo);
+        let to = if pinned {
+            let (fa, fb) = fine_plateau(pb, x, *best, i);
+            0.5 * (fa + fb)
+        } else {
+            anchor[i].clamp(a, b)
+        };
         if (to - x[i]).abs() <= 1e-12 * x[i].abs().max(1.0) {
             continue;
         }
@@ -733,6 +744,52 @@ fn settle(pb: &Problem, x: &mut [f64], best: &mut Score, decision: &[usize]) -> 
         }
     }
     (!moved).then_some(plausible)
+}
+
+/// The ends of value `i`'s stretch around `x[i]` that fits as well (within
+/// [`PLATEAU_COST`] of `best`): from `x[i]` outward in coarse grid steps to
+/// the first that no longer fits, then six halvings between it and the
+/// last that did (an end to 1/64 of a coarse step).
+fn fine_plateau(pb: &Problem, x: &[f64], best: Score, i: usize) -> (f64, f64) {
+    let (lo, hi) = pb.span_of(&pb.free[i]);
+    let step = (hi - lo) / (COARSE_POINTS - 1) as f64;
+    let limit = best.cost() + PLATEAU_COST;
+    let mut xi = x.to_vec();
+    let mut fits = |v: f64| {
+        xi[i] = v;
+        pb.score(&xi).cost() <= limit
+    };
+    let mut end = |dir: f64| {
+        let bound = if dir < 0.0 { lo } else { hi };
+        let mut inside = x[i];
+        let mut outside;
+        loop {
+            let next = (inside + dir * step).clamp(lo, hi);
+            if next == inside {
+                return inside;
+            }
+            if !fits(next) {
+                outside = next;
+                break;
+            }
+            inside = next;
+            if inside == bound {
+                return inside;
+            }
+        }
+        for _ in 0..6 {
+            let mid = 0.5 * (inside + outside);
+            if fits(mid) {
+                inside = mid;
+            } else {
+                outside = mid;
+            }
+        }
+        inside
+    };
+    let a = end(-1.0);
+    let b = end(1.0);
+    (a, b)
 }
 
 /// The plausible range of each decision value at `x` (`None` for the others).

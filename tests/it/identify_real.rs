@@ -53,7 +53,7 @@ fn held_out(windows: &[(f64, f64)]) -> identify::Report {
         holdout: &[],
         held_windows: windows,
         held_steps: &[],
-        first_guesses: false,
+        first_guesses: true,
     })
     .unwrap_or_else(|e| panic!("{e:?}"));
     // The written strategy compiles for the vehicle.
@@ -96,7 +96,7 @@ fn nothing_free_is_refused_with_the_way_to_mark_one() {
         holdout: &[],
         held_windows: &[],
         held_steps: &[],
-        first_guesses: false,
+        first_guesses: true,
     })
     .unwrap_err();
     assert!(matches!(err, IdentifyError::NothingFree { .. }), "{err:?}");
@@ -115,7 +115,7 @@ fn a_log_without_engine_speed_names_the_channel_and_its_use() {
         holdout: &[],
         held_windows: &[],
         held_steps: &[],
-        first_guesses: false,
+        first_guesses: true,
     })
     .unwrap_err();
     match &err {
@@ -241,7 +241,7 @@ fn gap_decision_channel_on_co2mpas() {
         holdout: &[],
         held_windows: &[],
         held_steps: &[],
-        first_guesses: false,
+        first_guesses: true,
     })
     .unwrap();
     let spec = st.vehicle.spec.clone();
@@ -363,7 +363,7 @@ fn held_out_steps_are_checked() {
             holdout: &[],
             held_windows: &[],
             held_steps: held,
-            first_guesses: false,
+            first_guesses: true,
         })
     };
     assert!(matches!(
@@ -422,7 +422,7 @@ fn battery_balance_accounts_for_the_strategy_share_on_co2mpas() {
         holdout: &[],
         held_windows: &[],
         held_steps: &[],
-        first_guesses: false,
+        first_guesses: true,
     })
     .unwrap();
     let spec = setup_with(&strategy()).vehicle.spec.clone();

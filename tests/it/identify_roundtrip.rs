@@ -20,7 +20,7 @@ fn value(r: &identify::Report, name: &str) -> f64 {
 /// runs, judged on the two held out (returned too), each logged by `measure`.
 fn identify_v3(measure: fn(&str, &Spec, u64) -> Run) -> (identify::Identified, Vec<Run>) {
     let (fit, hold) = v3_logs(measure);
-    (identify_on(&marked(), &fit, &hold, false), hold)
+    (identify_on(&marked(), &fit, &hold, true), hold)
 }
 
 /// The truth's four fitting runs and two held-out runs, each logged by `measure`.
@@ -284,27 +284,30 @@ fn v3_round_trip() {
     }
 }
 
-/// Identify `marked` against `truth` on bundled vehicle `stem`; print and
-/// return the report and the identified text.
+/// Identify `marked` against `truth` on bundled vehicle `stem` at the step
+/// `emsc identify` takes by default (the one that suits the strategy's
+/// timers); print and return the report and the identified text.
+///
+/// At a coarser step than the closed loop's the identified thresholds carry
+/// the coarse grid's late reaction: on V2 (0.2 s by default) replayed at
+/// 0.5 s the held-out Artemis rural CO2 comes out +1.08 % (+0.06 % at 0.2 s;
+/// docs/identify.md, "The replay's step").
 fn round_trip(stem: &str, marked: &str, truth: &str, fit: &[Spec], hold: &[Spec]) -> identify::Identified {
-    let fit: Vec<Run> = fit
-        .iter()
-        .enumerate()
-        .map(|(i, s)| measured_for(stem, truth, s, 31 + i as u64))
-        .collect();
-    let hold: Vec<Run> = hold
-        .iter()
-        .enumerate()
-        .map(|(i, s)| measured_for(stem, truth, s, 131 + i as u64))
-        .collect();
-    let st = setup_for(stem, marked, DT_FIT, 50.0);
+    let dt = {
+        let st = setup_for(stem, marked, DT_FIT, 50.0);
+        emsc::compile::suited_step(&st.compiled.program, DT_FIT).0
+    };
+    let log = |s: &Spec, seed: u64| measured_with_at(vehicle_of(stem), truth, s, seed, dt);
+    let fit: Vec<Run> = fit.iter().enumerate().map(|(i, s)| log(s, 31 + i as u64)).collect();
+    let hold: Vec<Run> = hold.iter().enumerate().map(|(i, s)| log(s, 131 + i as u64)).collect();
+    let st = setup_for(stem, marked, dt, 50.0);
     let found = identify::identify(&Input {
         setup: &st,
         fit: &fit,
         holdout: &hold,
         held_windows: &[],
         held_steps: &[],
-        first_guesses: false,
+        first_guesses: true,
     })
     .unwrap_or_else(|e| panic!("{e:?}"));
     let r = &found.report;
@@ -319,7 +322,7 @@ fn round_trip(stem: &str, marked: &str, truth: &str, fit: &[Spec], hold: &[Spec]
         r.holdout_identified.as_ref().unwrap(),
     );
     eprintln!(
-        "{stem}: held out {:.4} -> {:.4}, starts {:?}, stops {:?}, evaluations {}",
+        "{stem}: held out {:.4} -> {:.4}, starts {:?}, stops {:?}, evaluations {}, step {dt} s",
         hp.engine_on_agreement, hi.engine_on_agreement, hi.starts, hi.stops, r.evaluations
     );
     found
@@ -501,11 +504,14 @@ fn v1_round_trip() {
     let found = round_trip(stem, &marked, &truth, &fit, &hold);
     // The regen cut-off speed (truth 15 km/h) lies near a downshift (2 → 1
     // at 15.5 km/h in these runs), where a 1 Hz sample mixes two gears and
-    // the shift's interruption: 18.1 km/h, not within 5 %. Before the
-    // search left the samples around gear changes out of the power
-    // comparison for split thresholds it was 23.7 km/h.
-    let v_regen = value(&found.report, "v_regen_min");
-    assert!((v_regen - 15.0).abs() < 3.5, "v_regen_min {v_regen}");
+    // the shift's interruption; those samples are left out of the power
+    // comparison, and what is left cannot tell 15 from 18 km/h. The report
+    // says so: the truth lies in the range that fits as well. (The 18.1 km/h
+    // it once reported came from the replay's engine-off gear, which never
+    // shifted after its first shift.)
+    let v = found.report.values.iter().find(|v| v.name == "v_regen_min").unwrap();
+    let (a, b) = v.plausible.expect("the regen cut-off moves the machines' power");
+    assert!(a <= 15.0 && 15.0 <= b, "v_regen_min fits as well in {a}..{b}");
     let boost = found.report.values.iter().find(|v| v.name == "pedal_boost").unwrap();
     assert_eq!((boost.role, boost.fitted), (Role::Unidentified, boost.prior));
     co2_within_1_pct(stem, &found.text, &truth, &marked, &hold);
