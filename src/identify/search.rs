@@ -247,9 +247,9 @@ pub struct Found {
     /// jackknife; ∞ where not estimated), SI.
     pub run_spread: Vec<f64>,
     /// For each decision value (and split threshold), the range of its
-    /// scan grid whose cost stays within [`PLATEAU_COST`] of the best, the
-    /// values it trades with scanned again ([`profile`]): how well the runs
-    /// pin it. SI.
+    /// scan grid whose cost stays within [`PLATEAU_COST`] of the best, its
+    /// ends [`sharpened`], the values it trades with scanned again
+    /// ([`profile`]): how well the runs pin it. SI.
     pub plausible: Vec<Option<(f64, f64)>>,
     /// For each value, the values that moved to make up for it at the
     /// widened ends of its `plausible` range (indices; empty where the
@@ -748,48 +748,79 @@ fn settle(pb: &Problem, x: &mut [f64], best: &mut Score, decision: &[usize]) -> 
 
 /// The ends of value `i`'s stretch around `x[i]` that fits as well (within
 /// [`PLATEAU_COST`] of `best`): from `x[i]` outward in coarse grid steps to
-/// the first that no longer fits, then six halvings between it and the
-/// last that did (an end to 1/64 of a coarse step).
+/// the first that no longer fits, then [`sharpen`]ed.
 fn fine_plateau(pb: &Problem, x: &[f64], best: Score, i: usize) -> (f64, f64) {
     let (lo, hi) = pb.span_of(&pb.free[i]);
     let step = (hi - lo) / (COARSE_POINTS - 1) as f64;
+    if !step.is_finite() || step <= 0.0 {
+        return (x[i], x[i]);
+    }
     let limit = best.cost() + PLATEAU_COST;
     let mut xi = x.to_vec();
-    let mut fits = |v: f64| {
-        xi[i] = v;
-        pb.score(&xi).cost() <= limit
-    };
     let mut end = |dir: f64| {
-        let bound = if dir < 0.0 { lo } else { hi };
         let mut inside = x[i];
-        let mut outside;
         loop {
             let next = (inside + dir * step).clamp(lo, hi);
             if next == inside {
                 return inside;
             }
-            if !fits(next) {
-                outside = next;
-                break;
+            xi[i] = next;
+            if pb.score(&xi).cost() > limit {
+                return sharpen(pb, &mut xi, i, limit, inside, next);
             }
             inside = next;
-            if inside == bound {
-                return inside;
-            }
         }
-        for _ in 0..6 {
-            let mid = 0.5 * (inside + outside);
-            if fits(mid) {
-                inside = mid;
-            } else {
-                outside = mid;
-            }
-        }
-        inside
     };
     let a = end(-1.0);
     let b = end(1.0);
     (a, b)
+}
+
+/// Six halvings between a point of value `i` that fits within `limit`
+/// (`inside`) and one that does not (`outside`), the other values as in
+/// `xi`: the last point that fits, to 1/64 of their distance.
+fn sharpen(pb: &Problem, xi: &mut [f64], i: usize, limit: f64, mut inside: f64, mut outside: f64) -> f64 {
+    for _ in 0..6 {
+        let mid = 0.5 * (inside + outside);
+        xi[i] = mid;
+        if pb.score(xi).cost() <= limit {
+            inside = mid;
+        } else {
+            outside = mid;
+        }
+    }
+    inside
+}
+
+/// Each one-at-a-time range with its ends sharpened towards the coarse
+/// grid point beyond them, where that point does not fit: the grid alone
+/// shows a stretch narrower than its step as a single point.
+fn sharpened(pb: &Problem, x: &[f64], best: &Score, ranges: Vec<Option<(f64, f64)>>) -> Vec<Option<(f64, f64)>> {
+    let limit = best.cost() + PLATEAU_COST;
+    ranges
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let (a, b) = r?;
+            let (lo, hi) = pb.span_of(&pb.free[i]);
+            let step = (hi - lo) / (COARSE_POINTS - 1) as f64;
+            if !step.is_finite() || step <= 0.0 {
+                return Some((a, b));
+            }
+            let mut xi = x.to_vec();
+            let mut end = |inside: f64, dir: f64| {
+                let outside = (inside + dir * step).clamp(lo, hi);
+                xi[i] = outside;
+                if outside == inside || pb.score(&xi).cost() <= limit {
+                    return inside;
+                }
+                sharpen(pb, &mut xi, i, limit, inside, outside)
+            };
+            let a = end(a, -1.0);
+            let b = end(b, 1.0);
+            Some((a, b))
+        })
+        .collect()
 }
 
 /// The plausible range of each decision value at `x` (`None` for the others).
@@ -1084,6 +1115,7 @@ pub fn search(pb: &Problem, from_data: bool) -> Found {
         first_guesses.clear();
     }
     let one_at_a_time = settled.unwrap_or_else(|| plausible_ranges(pb, &x, &best, &decision));
+    let one_at_a_time = sharpened(pb, &x, &best, one_at_a_time);
     let profiles = profiles(pb, &x, &best, &decision, &one_at_a_time);
     let plausible = profiles.iter().map(|p| p.as_ref().map(|p| p.range)).collect();
     let trades_with = profiles
