@@ -401,8 +401,9 @@ fn v2_round_trip() {
     // The threshold map's visited cells against the truth's (0.85 × the
     // prior): within 5 % or 2 km/h. The cells the runs do not pin follow
     // the pinned ones (settling); without it 4 of the 12 were, and 7 before
-    // the replay cut the torque at the logged gear changes (11 now; the
-    // count swings with the noise seed, docs/identify.md).
+    // the replay cut the torque at the logged gear changes. With first
+    // guesses at 0.2 s the runs visit 15 and 10 of them are (12 at the other
+    // seed offsets; the count swings with the noise seed, docs/identify.md).
     let cells: Vec<_> = r
         .values
         .iter()
