@@ -750,11 +750,9 @@ fn settle(pb: &Problem, x: &mut [f64], best: &mut Score, decision: &[usize]) -> 
 /// [`PLATEAU_COST`] of `best`): from `x[i]` outward in coarse grid steps to
 /// the first that no longer fits, then [`sharpen`]ed.
 fn fine_plateau(pb: &Problem, x: &[f64], best: Score, i: usize) -> (f64, f64) {
-    let (lo, hi) = pb.span_of(&pb.free[i]);
-    let step = (hi - lo) / (COARSE_POINTS - 1) as f64;
-    if !step.is_finite() || step <= 0.0 {
+    let Some((lo, hi, step)) = coarse_grid(pb, i) else {
         return (x[i], x[i]);
-    }
+    };
     let limit = best.cost() + PLATEAU_COST;
     let mut xi = x.to_vec();
     let mut end = |dir: f64| {
@@ -774,6 +772,14 @@ fn fine_plateau(pb: &Problem, x: &[f64], best: Score, i: usize) -> (f64, f64) {
     let a = end(-1.0);
     let b = end(1.0);
     (a, b)
+}
+
+/// Value `i`'s scan range and the step of its coarse grid; `None` where
+/// the range gives no usable step.
+fn coarse_grid(pb: &Problem, i: usize) -> Option<(f64, f64, f64)> {
+    let (lo, hi) = pb.span_of(&pb.free[i]);
+    let step = (hi - lo) / (COARSE_POINTS - 1) as f64;
+    (step.is_finite() && step > 0.0).then_some((lo, hi, step))
 }
 
 /// Six halvings between a point of value `i` that fits within `limit`
@@ -802,11 +808,9 @@ fn sharpened(pb: &Problem, x: &[f64], best: &Score, ranges: Vec<Option<(f64, f64
         .enumerate()
         .map(|(i, r)| {
             let (a, b) = r?;
-            let (lo, hi) = pb.span_of(&pb.free[i]);
-            let step = (hi - lo) / (COARSE_POINTS - 1) as f64;
-            if !step.is_finite() || step <= 0.0 {
+            let Some((lo, hi, step)) = coarse_grid(pb, i) else {
                 return Some((a, b));
-            }
+            };
             let mut xi = x.to_vec();
             let mut end = |inside: f64, dir: f64| {
                 let outside = (inside + dir * step).clamp(lo, hi);
